@@ -1,0 +1,1 @@
+"""msl_agents package."""
