@@ -1,0 +1,103 @@
+"""The topic contract: every topic name, QoS and frame of the stack, in one place.
+
+Pure data (no rclpy): nodes turn a :class:`QosSpec` into an
+``rclpy.qos.QoSProfile`` with :func:`msl_sim.ros_common.qos`. Per-robot topics
+are *relative* names, resolved inside the robot's namespace
+(``/<robot>/<name>``); :func:`robot_topic` builds the absolute name for nodes
+that serve several robots from one process.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import NamedTuple
+
+
+class Reliability(str, Enum):
+    """DDS reliability kinds used by the contract."""
+
+    RELIABLE = "reliable"
+    BEST_EFFORT = "best_effort"
+
+
+class Durability(str, Enum):
+    """DDS durability kinds used by the contract."""
+
+    VOLATILE = "volatile"
+    TRANSIENT_LOCAL = "transient_local"
+
+
+class QosSpec(NamedTuple):
+    """A QoS profile as plain data (history is always KEEP_LAST ``depth``)."""
+
+    reliability: Reliability = Reliability.RELIABLE
+    durability: Durability = Durability.VOLATILE
+    depth: int = 10
+
+
+DEFAULT = QosSpec()
+LATCHED = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 1)
+SENSOR = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 10)
+BEST_EFFORT = QosSpec(Reliability.BEST_EFFORT, Durability.VOLATILE, 5)
+REPORTS = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 50)
+CONFIRMED = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 50)
+
+
+class TopicSpec(NamedTuple):
+    """One row of the topic table (DESIGN.md / docs/ARCHITECTURE.md)."""
+
+    name: str  # absolute ("/map") or relative to the robot namespace ("gradient")
+    type: str  # ROS type name, "pkg/msg/Type"
+    qos: QosSpec
+
+
+# Global topics
+CLOCK = TopicSpec("/clock", "rosgraph_msgs/msg/Clock", DEFAULT)
+MAP = TopicSpec("/map", "nav_msgs/msg/OccupancyGrid", LATCHED)
+COVERAGE_MAP = TopicSpec("/coverage_map", "nav_msgs/msg/OccupancyGrid", LATCHED)
+SOURCES_REPORTED = TopicSpec("/sources/reported", "msl_interfaces/msg/SourceReport", REPORTS)
+SOURCES_CONFIRMED = TopicSpec("/sources/confirmed", "msl_interfaces/msg/SourceReport", CONFIRMED)
+MISSION_STATUS = TopicSpec("/mission/status", "msl_interfaces/msg/MissionStatus", LATCHED)
+SIM_MARKERS = TopicSpec("/sim/markers", "visualization_msgs/msg/MarkerArray", LATCHED)
+
+# Per-robot topics (relative names inside /<robot>/)
+GRADIENT = TopicSpec("gradient", "msl_interfaces/msg/GradientReading", SENSOR)
+BEACONS = TopicSpec("beacons", "msl_interfaces/msg/BeaconRanges", SENSOR)
+ODOM = TopicSpec("odom", "nav_msgs/msg/Odometry", SENSOR)
+CMD_VEL = TopicSpec("cmd_vel", "geometry_msgs/msg/TwistStamped", SENSOR)
+POSE = TopicSpec("pose", "geometry_msgs/msg/PoseWithCovarianceStamped", SENSOR)
+INITIAL_POSE = TopicSpec("initialpose", "geometry_msgs/msg/PoseWithCovarianceStamped", DEFAULT)
+PARTICLES = TopicSpec("particles", "geometry_msgs/msg/PoseArray", BEST_EFFORT)
+PLAN = TopicSpec("plan", "nav_msgs/msg/Path", LATCHED)
+GROUND_TRUTH = TopicSpec("ground_truth", "nav_msgs/msg/Odometry", SENSOR)
+
+#: Topics only the referee, the recorder and evaluation tools may read.
+GROUND_TRUTH_ONLY = (GROUND_TRUTH.name,)
+
+# Frames (REP 103 / REP 105)
+MAP_FRAME = "map"
+
+
+def odom_frame(robot: str) -> str:
+    """Frame id of a robot's odometry frame, ``<robot>/odom``."""
+    return f"{robot}/odom"
+
+
+def base_frame(robot: str) -> str:
+    """Frame id of a robot's body frame, ``<robot>/base_link``."""
+    return f"{robot}/base_link"
+
+
+def search_agent_names(n: int) -> list[str]:
+    """Names of ``n`` search agents: ``agent_0 … agent_{n-1}``."""
+    return [f"agent_{i}" for i in range(n)]
+
+
+MDP_AGENT = "mdp_agent"
+
+
+def robot_topic(robot: str, topic: TopicSpec) -> str:
+    """Absolute name of a per-robot topic, e.g. ``/agent_0/gradient``."""
+    if topic.name.startswith("/"):
+        return topic.name
+    return f"/{robot}/{topic.name}"

@@ -1,0 +1,74 @@
+"""Small rclpy helpers shared by every node shell (QoS conversion, time, logging).
+
+This is the only module of ``msl_sim`` outside the node files that imports
+rclpy; cores never import it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from builtin_interfaces.msg import Time
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from msl_sim.contract import Durability, QosSpec, Reliability
+
+
+def qos(spec: QosSpec) -> QoSProfile:
+    """Turn a contract :class:`QosSpec` into an rclpy ``QoSProfile``."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=spec.depth,
+        reliability=(
+            ReliabilityPolicy.RELIABLE
+            if spec.reliability == Reliability.RELIABLE
+            else ReliabilityPolicy.BEST_EFFORT
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL
+            if spec.durability == Durability.TRANSIENT_LOCAL
+            else DurabilityPolicy.VOLATILE
+        ),
+    )
+
+
+def to_time_msg(t_s: float) -> Time:
+    """Seconds (float) to ``builtin_interfaces/Time``."""
+    sec = math.floor(t_s)
+    nsec = int(round((t_s - sec) * 1e9))
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return Time(sec=int(sec), nanosec=nsec)
+
+
+def from_time_msg(t: Time) -> float:
+    """``builtin_interfaces/Time`` to seconds (float)."""
+    return float(t.sec) + float(t.nanosec) * 1e-9
+
+
+def stamp_ns(t: Time) -> int:
+    """``builtin_interfaces/Time`` to integer nanoseconds (exact, for matching)."""
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+class Throttle:
+    """Allow an action at most once per ``period_s`` of wall time per key.
+
+    Used for throttled warnings about dropped messages.
+    """
+
+    def __init__(self, period_s: float = 2.0) -> None:
+        self.period_s = period_s
+        self._last: dict[str, float] = {}
+        self.suppressed: dict[str, int] = {}
+
+    def __call__(self, key: str) -> bool:
+        """True when the action keyed ``key`` may run now."""
+        now = time.monotonic()
+        last = self._last.get(key)
+        if last is None or now - last >= self.period_s:
+            self._last[key] = now
+            return True
+        self.suppressed[key] = self.suppressed.get(key, 0) + 1
+        return False

@@ -1,0 +1,127 @@
+"""Fixtures for topic-level tests: real node processes on a private ROS domain.
+
+Every test gets its own ``ROS_DOMAIN_ID`` (derived from the pytest process id
+and a counter, so parallel runs and consecutive tests do not mix) and
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. ``launch`` starts a command with
+that environment and stops it (SIGINT, then SIGKILL) at teardown; ``ros``
+gives an rclpy node in the test process on the same domain.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+_counter = itertools.count()
+
+
+def _domain_id() -> int:
+    # 1..200; ids above 232 are invalid for Fast DDS, 0 is the user's default.
+    return 1 + (os.getpid() * 37 + next(_counter) * 11) % 200
+
+
+@pytest.fixture
+def ros_domain() -> int:
+    """A private ROS domain id for this test."""
+    return _domain_id()
+
+
+@pytest.fixture
+def ros_env(ros_domain: int) -> dict[str, str]:
+    """Environment for node processes: private domain, loopback-only discovery."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(ros_domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+class Launched:
+    """A started node process with its log file."""
+
+    def __init__(self, proc: subprocess.Popen, log: Path) -> None:
+        self.proc = proc
+        self.log = log
+
+    def output(self) -> str:
+        """Everything the process printed so far (stdout and stderr)."""
+        return self.log.read_text(errors="replace") if self.log.exists() else ""
+
+    def stop(self, timeout: float = 10.0) -> int:
+        """SIGINT, wait, then SIGKILL; returns the exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return self.proc.returncode
+
+
+@pytest.fixture
+def launch(ros_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[..., Launched]]:
+    """Start commands (list of str) in the private domain; all stopped at teardown."""
+    started: list[Launched] = []
+
+    def _launch(cmd: list[str], name: str | None = None, **kw: object) -> Launched:
+        name = name or Path(cmd[0]).name
+        log = tmp_path / f"{name}-{len(started)}.log"
+        fh = open(log, "w")  # noqa: SIM115 - closed with the process
+        proc = subprocess.Popen(
+            cmd, env=kw.pop("env", ros_env), stdout=fh, stderr=subprocess.STDOUT, **kw
+        )
+        launched = Launched(proc, log)
+        started.append(launched)
+        return launched
+
+    yield _launch
+    for launched in reversed(started):
+        launched.stop()
+
+
+@pytest.fixture
+def ros(ros_domain: int) -> Iterator[object]:
+    """An rclpy node in the test process, on the test's private domain."""
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain)
+    node = rclpy.create_node(f"pytest_{os.getpid()}", context=ctx)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+
+
+def spin_until(node: object, predicate: Callable[[], bool], timeout: float) -> bool:
+    """Spin ``node`` until ``predicate()`` is true or ``timeout`` wall seconds pass."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    ex = SingleThreadedExecutor(context=node.context)
+    ex.add_node(node)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            ex.spin_once(timeout_sec=0.05)
+        return predicate()
+    finally:
+        ex.remove_node(node)
+        _ = rclpy  # keep import for side effects in type checkers
+
+
+PYTHON = sys.executable
