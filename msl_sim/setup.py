@@ -8,6 +8,9 @@ PACKAGE = "msl_sim"
 
 # Console scripts: one line per entry point, "name = module:function".
 ENTRY_POINTS: list[str] = [
+    "msl-sim = msl_sim.sim_node:main",
+    "scripted-driver = msl_sim.scripted_driver:main",
+    "msl-mission = msl_sim.mission:main",
 ]
 
 setup(
