@@ -52,7 +52,8 @@ def lawnmower_waypoints(grid: np.ndarray, resolution: float, spacing: float,
             pts.append((a, y))
             if b != a:
                 pts.append((b, y))
-        forward = not forward
+        if segs:
+            forward = not forward
     return np.asarray(pts, dtype=float).reshape(-1, 2)
 
 

@@ -1,0 +1,17 @@
+# Defaults of the scripted driver node (mirrors msl_sim.scripted_driver.DriverConfig).
+# Use: scripted-driver --ros-args --params-file this.yaml
+scripted_driver:
+  ros__parameters:
+    robots:
+    - ''
+    pattern: lawnmower
+    waypoints:
+    - 0.0
+    - 0.0
+    spacing: 1.5
+    team_index: -1
+    team_size: 0
+    speed: 0.5
+    max_yaw_rate: 1.0
+    tolerance: 0.3
+    loop: true
