@@ -1,0 +1,329 @@
+"""Vectorised stepping of many independent worlds: kinematics, currents, sensors.
+
+Pure numpy, no rclpy. :class:`BatchSim` holds the state of ``W`` independent
+copies of one :class:`~msl_sim.world.World`, each with ``R`` robots, as arrays
+of shape (W, R, ...) and advances all of them in one :meth:`BatchSim.step`.
+The simulator node runs it with W = 1; offline loops (ENN training, filter
+benchmarks) run hundreds of worlds at once with exactly the same physics.
+
+Per tick (:meth:`BatchSim.step`), for a command (v m/s, ω rad/s) per robot:
+
+1. v is clamped to [−thrust1, thrust2] (thrust2 = 3·thrust1, §5.3.3) and ω to
+   ±turn_step/dt (§5.4); NaN commands count as 0.
+2. The yaw turns by ω·dt (always applied), wrapped to (−π, π].
+3. The robot translates by (v·[cos, sin](yaw) + current)·dt. The move is
+   aborted (§5.2.5: the robot stays, ``moved`` False) if the new point is off
+   the map or in an obstacle, if the straight segment touches an obstacle cell
+   (closed cells, so passing exactly through a corner between two diagonal
+   obstacle cells is blocked: no corner cutting), or if the robot would come
+   closer than 2·radius to another robot *and* closer than it was (robots
+   that start too close may separate). Robots are resolved in index order
+   within a tick (robot r sees the new positions of robots < r). One tick is
+   far shorter than 2·radius, so end-point checks suffice between robots.
+4. The current is ``current_dir`` × the tide speed of the tick: none 0, low
+   0.5·thrust1, medium 1.0·thrust1, high 1.5·thrust1 (§5.3.4), or for
+   ``random`` a fresh uniform choice among those four per world and tick.
+5. Odometry integrates the *executed body motion* — yaw increment and v·dt
+   along the heading, nothing for an aborted move, never the current (the
+   robot cannot feel it) — with noise: translation std odom_noise[0]·|d|
+   (both body axes), rotation std odom_noise[1]·(|dθ| + |d|).
+
+All random draws come from the Generator given to the constructor, so the
+same seed gives the same run.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from msl_sim.contract import search_agent_names
+from msl_sim.scenario import TIDE_FACTORS
+from msl_sim.world import World
+
+_TIDE_ORDER = ("none", "low", "medium", "high")
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Wrap angles (rad) to (−π, π]; values already in range are returned unchanged."""
+    a = np.asarray(a, dtype=float)
+    inside = (a > -math.pi) & (a <= math.pi)
+    return np.where(inside, a, math.pi - np.mod(math.pi - a, 2.0 * math.pi))
+
+
+class StepResult(NamedTuple):
+    """What one :meth:`BatchSim.step` did.
+
+    moved : (W, R) bool, False where the translation was aborted
+    odom_delta : (W, R, 3) noisy increment (dx m, dy m, dyaw rad) the odometry
+        saw, expressed in the robot's odometry body frame *before* the step:
+        odom_new = odom_old ⊕ delta, i.e. x' = x + cos(yaw)·dx − sin(yaw)·dy,
+        y' = y + sin(yaw)·dx + cos(yaw)·dy, yaw' = wrap(yaw + dyaw)
+    applied_cmd : (W, R, 2) the clamped command (v m/s, ω rad/s) that was executed
+    current : (W, 2) current velocity in m/s (map frame) that acted this tick
+    """
+
+    moved: np.ndarray
+    odom_delta: np.ndarray
+    applied_cmd: np.ndarray
+    current: np.ndarray
+
+
+class GradientBatch(NamedTuple):
+    """Gradient sensor readings (§5.4.1).
+
+    concentration : (W, R, K) float at each ray's end point plus N(0, noise_std);
+        NaN where the end point is an obstacle or off the map
+    obstacle : (W, R, K) bool, True where the ray's end point is an obstacle / off the map
+    center : (W, R) float concentration at the robot's position plus N(0, noise_std)
+    """
+
+    concentration: np.ndarray
+    obstacle: np.ndarray
+    center: np.ndarray
+
+
+class BatchSim:
+    """W independent worlds with R robots each, stepped together.
+
+    Parameters
+    ----------
+    world : the shared static :class:`World`
+    n_worlds : W >= 1
+    n_robots : R >= 1; default the scenario's robot count
+    rng : the only source of randomness; default ``np.random.default_rng(scenario.seed)``
+
+    State (read freely, do not write): ``pose`` (W, R, 3) ground truth x, y, yaw;
+    ``odom`` (W, R, 3) dead-reckoned pose; ``gains`` (W, S); ``confirmed`` (W, S)
+    bool; ``tide_level`` (W,) current speed in m/s for the next step; ``tick`` int.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        n_worlds: int = 1,
+        n_robots: int | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        scn = world.scenario
+        if n_robots is None:
+            n_robots = scn.robots.count
+        if n_worlds < 1 or n_robots < 1:
+            raise ValueError(f"need n_worlds >= 1 and n_robots >= 1, got {n_worlds}, {n_robots}")
+        self.world = world
+        self.n_worlds = int(n_worlds)
+        self.n_robots = int(n_robots)
+        self.rng = rng if rng is not None else np.random.default_rng(scn.seed)
+        #: Robot names, index order: the scenario's when R matches it, else agent_0..agent_{R-1}.
+        self.robot_names: list[str] = (
+            scn.robot_names() if n_robots == scn.robots.count else search_agent_names(n_robots)
+        )
+        self._odom_a, self._odom_b = scn.robots.odom_noise
+        self._sensor_std = scn.sensors.noise_std
+        self._tide_speeds = np.array([TIDE_FACTORS[k] * world.thrust1 for k in _TIDE_ORDER])
+        self.pose = np.zeros((self.n_worlds, self.n_robots, 3))
+        self.odom = np.zeros_like(self.pose)
+        self.gains = np.ones((self.n_worlds, world.n_sources))
+        self.confirmed = np.zeros((self.n_worlds, world.n_sources), dtype=bool)
+        self.tide_level = np.zeros(self.n_worlds)
+        self.tick = 0
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def time(self) -> float:
+        """Simulated time in s since the last reset (tick · dt)."""
+        return self.tick * self.world.dt
+
+    @property
+    def current(self) -> np.ndarray:
+        """(W, 2) current velocity in m/s that the next step applies."""
+        return self.tide_level[:, None] * self.world.current_dir[None, :]
+
+    def ground_truth(self) -> np.ndarray:
+        """(W, R, 3) copy of the true poses (only the referee/recorder may see this)."""
+        return self.pose.copy()
+
+    def reset(self, starts: np.ndarray | None = None) -> None:
+        """Put the robots at their start poses and clear gains, confirmations, odometry.
+
+        ``starts``: None (the scenario's start poses, robots spread apart on
+        free cells around a shared start), (R, 3) for every world, or (W, R, 3).
+        Raises ``ValueError`` if a start is not on a free cell.
+        """
+        W, R = self.n_worlds, self.n_robots
+        if starts is None:
+            starts = self.world.start_poses(R)
+        starts = np.asarray(starts, dtype=float)
+        if starts.shape == (R, 3):
+            starts = np.broadcast_to(starts, (W, R, 3))
+        if starts.shape != (W, R, 3):
+            raise ValueError(f"starts must have shape {(R, 3)} or {(W, R, 3)}, got {starts.shape}")
+        if not np.all(np.isfinite(starts)):
+            raise ValueError("starts must be finite")
+        if not np.all(self.world.is_free(starts[..., :2])):
+            raise ValueError("every start must be on a free cell of the map")
+        self.pose = np.array(starts, dtype=float)
+        self.pose[..., 2] = wrap_angle(self.pose[..., 2])
+        self.odom = self.pose.copy()
+        self.gains = np.ones((W, self.world.n_sources))
+        self.confirmed = np.zeros((W, self.world.n_sources), dtype=bool)
+        self.tick = 0
+        self.tide_level = self._draw_tide()
+
+    def _draw_tide(self) -> np.ndarray:
+        tide = self.world.tide
+        if tide == "random":
+            return self._tide_speeds[self.rng.integers(0, len(_TIDE_ORDER), self.n_worlds)]
+        return np.full(self.n_worlds, self.world.tide_speeds[tide])
+
+    # ------------------------------------------------------------------ motion
+
+    def step(self, cmd: np.ndarray) -> StepResult:
+        """Advance every world by one tick.
+
+        ``cmd``: (W, R, 2) or (R, 2) (same for every world): forward speed v in
+        m/s and yaw rate ω in rad/s, clamped as the module doc says.
+        """
+        wd = self.world
+        W, R = self.n_worlds, self.n_robots
+        cmd = np.asarray(cmd, dtype=float)
+        if cmd.shape == (R, 2):
+            cmd = np.broadcast_to(cmd, (W, R, 2))
+        if cmd.shape != (W, R, 2):
+            raise ValueError(f"cmd must have shape {(W, R, 2)} or {(R, 2)}, got {cmd.shape}")
+        cmd = np.where(np.isfinite(cmd), cmd, 0.0)
+        v = np.clip(cmd[..., 0], -wd.thrust1, wd.thrust2)
+        omega = np.clip(cmd[..., 1], -wd.max_omega, wd.max_omega)
+        dt = wd.dt
+
+        current = self.current  # (W, 2) acting this tick
+        dtheta = omega * dt
+        yaw = wrap_angle(self.pose[..., 2] + dtheta)
+        self.pose[..., 2] = yaw
+        d = v * dt  # signed body translation, m
+        heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)  # (W, R, 2)
+        target = self.pose[..., :2] + (d[..., None] * heading + (current * dt)[:, None, :])
+
+        moved = np.zeros((W, R), dtype=bool)
+        min_sep = 2.0 * wd.radius
+        for r in range(R):
+            p = self.pose[:, r, :2]
+            q = target[:, r]
+            ok = wd.is_free(q) & ~wd.segment_blocked(p, q)
+            if R > 1:
+                others = np.delete(self.pose[:, :, :2], r, axis=1)  # (W, R-1, 2)
+                d_new = np.hypot(q[:, None, 0] - others[..., 0], q[:, None, 1] - others[..., 1])
+                d_old = np.hypot(p[:, None, 0] - others[..., 0], p[:, None, 1] - others[..., 1])
+                ok &= ~np.any((d_new < min_sep) & (d_new < d_old), axis=1)
+            self.pose[:, r, :2] = np.where(ok[:, None], q, p)
+            moved[:, r] = ok
+
+        # Odometry: executed body motion only (no current), with noise.
+        d_exec = np.where(moved, d, 0.0)
+        dth = dtheta
+        fx = d_exec
+        fy = np.zeros_like(d_exec)
+        if self._odom_a > 0.0 or self._odom_b > 0.0:
+            z = self.rng.standard_normal((W, R, 3))
+            ad = np.abs(d_exec)
+            fx = fx + z[..., 0] * (self._odom_a * ad)
+            fy = fy + z[..., 1] * (self._odom_a * ad)
+            dth = dth + z[..., 2] * (self._odom_b * (np.abs(dtheta) + ad))
+        oyaw = wrap_angle(self.odom[..., 2] + dth)
+        c, s = np.cos(oyaw), np.sin(oyaw)
+        self.odom[..., 0] += fx * c - fy * s
+        self.odom[..., 1] += fx * s + fy * c
+        self.odom[..., 2] = oyaw
+        cd, sd = np.cos(dth), np.sin(dth)
+        odom_delta = np.stack([fx * cd - fy * sd, fx * sd + fy * cd, dth], axis=-1)
+
+        self.tick += 1
+        self.tide_level = self._draw_tide()
+        return StepResult(moved, odom_delta, np.stack([v, omega], axis=-1), current)
+
+    # ------------------------------------------------------------------ sensors
+
+    def sense_gradient(self) -> GradientBatch:
+        """Read the K gradient rays and the centre sensor of every robot (§5.4.1).
+
+        Rays point at ``sensors.ray_angles_deg`` relative to the heading; a
+        ray's value is the concentration (with the current gains) at its end
+        point, ``ray_length`` m away, plus N(0, sensors.noise_std).
+        """
+        wd = self.world
+        K = wd.ray_angles.size
+        ang = self.pose[..., 2:3] + wd.ray_angles  # (W, R, K)
+        ends = self.pose[..., None, :2] + wd.ray_length * np.stack(
+            [np.cos(ang), np.sin(ang)], axis=-1
+        )
+        obstacle = ~wd.is_free(ends)
+        pts = np.concatenate([ends, self.pose[..., None, :2]], axis=2)  # (W, R, K+1, 2)
+        conc = wd.concentration(pts, self.gains)
+        if self._sensor_std > 0.0:
+            conc = conc + self._sensor_std * self.rng.standard_normal(conc.shape)
+        rays = np.where(obstacle, np.nan, conc[..., :K])
+        return GradientBatch(rays, obstacle, conc[..., K])
+
+    def sense_beacons(self) -> np.ndarray:
+        """(W, R, B) beacon readings in m; NaN = missed ping.
+
+        ``range`` model: |p − b_i| + N(0, σ). ``tdoa`` model: (|p − b_i| −
+        |p − b_ref|) + N(0, σ) for i ≠ ref and exactly 0 for the reference
+        (a missed reference ping makes the whole reading NaN). With probability
+        ``outlier_prob`` a reading is a reverberation outlier, uniform on
+        [0, beacon_max_range] (range) or [−beacon_max_range, beacon_max_range]
+        (tdoa); with probability ``miss_prob`` it is missed. The noise is not
+        clipped (a range near a beacon can be slightly negative), so the
+        likelihood is exactly Gaussian.
+        """
+        wd = self.world
+        bc = wd.scenario.beacons
+        diff = self.pose[..., None, :2] - wd.beacon_xy  # (W, R, B, 2)
+        dist = np.hypot(diff[..., 0], diff[..., 1])
+        shape = dist.shape
+        ref = bc.reference
+        if bc.model == "tdoa":
+            val = dist - dist[..., ref : ref + 1]
+        else:
+            val = dist
+        if bc.noise_std > 0.0:
+            val = val + bc.noise_std * self.rng.standard_normal(shape)
+        mr = wd.beacon_max_range
+        if bc.outlier_prob > 0.0:
+            out = self.rng.random(shape) < bc.outlier_prob
+            lo = -mr if bc.model == "tdoa" else 0.0
+            val = np.where(out, self.rng.uniform(lo, mr, shape), val)
+        if bc.model == "tdoa":
+            val[..., ref] = 0.0
+        if bc.miss_prob > 0.0:
+            miss = self.rng.random(shape) < bc.miss_prob
+            if bc.model == "tdoa":
+                miss = miss | miss[..., ref : ref + 1]
+            val = np.where(miss, np.nan, val)
+        return val
+
+    # ------------------------------------------------------------------ sources
+
+    def confirm(self, w: int, xy: np.ndarray) -> int:
+        """Confirm a source in world ``w`` at ``xy`` (2,) m.
+
+        The nearest not-yet-confirmed source within ``mission.confirm_radius``
+        gets gain ``mission.attenuation`` (§7.3) and is marked confirmed.
+        Returns its index, or −1 if there is none (a false report).
+        """
+        mission = self.world.scenario.mission
+        xy = np.asarray(xy, dtype=float)
+        if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+            return -1
+        d = np.hypot(*(self.world.source_xy - xy).T)
+        cand = (~self.confirmed[w]) & (d <= mission.confirm_radius)
+        if not np.any(cand):
+            return -1
+        i = int(np.argmin(np.where(cand, d, np.inf)))
+        self.gains[w, i] = mission.attenuation
+        self.confirmed[w, i] = True
+        return i
