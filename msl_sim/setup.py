@@ -11,6 +11,7 @@ ENTRY_POINTS: list[str] = [
     "msl-sim = msl_sim.sim_node:main",
     "scripted-driver = msl_sim.scripted_driver:main",
     "msl-mission = msl_sim.mission:main",
+    "msl-scenario = msl_sim.scenario_cli:main",
 ]
 
 setup(
@@ -21,6 +22,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
     ],
     package_data={PACKAGE: ["data/*", "data/**/*"]},
     install_requires=["setuptools"],
