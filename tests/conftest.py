@@ -76,7 +76,7 @@ def launch(ros_env: dict[str, str], tmp_path: Path) -> Iterator[Callable[..., La
     def _launch(cmd: list[str], name: str | None = None, **kw: object) -> Launched:
         name = name or Path(cmd[0]).name
         log = tmp_path / f"{name}-{len(started)}.log"
-        fh = open(log, "w")  # noqa: SIM115 - closed with the process
+        fh = open(log, "w")
         proc = subprocess.Popen(
             cmd, env=kw.pop("env", ros_env), stdout=fh, stderr=subprocess.STDOUT, **kw
         )

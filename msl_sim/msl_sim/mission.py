@@ -136,7 +136,7 @@ def run(procs: list[ProcSpec], out: Path, env: dict[str, str], wall_limit: float
     code = 0
     try:
         for p in procs:
-            fh = open(logs / f"{p.name}.log", "w")  # noqa: SIM115 - lives with the process
+            fh = open(logs / f"{p.name}.log", "w")
             p.proc = subprocess.Popen(p.cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
                                       start_new_session=True)
             if p.name == "recorder":

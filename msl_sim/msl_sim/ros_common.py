@@ -36,7 +36,7 @@ def qos(spec: QosSpec) -> QoSProfile:
 def to_time_msg(t_s: float) -> Time:
     """Seconds (float) to ``builtin_interfaces/Time``."""
     sec = math.floor(t_s)
-    nsec = int(round((t_s - sec) * 1e9))
+    nsec = round((t_s - sec) * 1e9)
     if nsec >= 1_000_000_000:
         sec, nsec = sec + 1, nsec - 1_000_000_000
     return Time(sec=int(sec), nanosec=nsec)

@@ -23,13 +23,13 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
-from msl_interfaces.msg import BeaconRanges, GradientReading, MissionStatus, SourceReport
 from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
 
+from msl_interfaces.msg import BeaconRanges, GradientReading, MissionStatus, SourceReport
 from msl_sim import contract as C
 from msl_sim import params as P
 from msl_sim.batch import BatchSim
