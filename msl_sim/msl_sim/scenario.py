@@ -648,6 +648,8 @@ def parse_scenario(data: Any, origin: str | None = None) -> Scenario:
         raise v.fail("robots.starts", "give either robots.start or robots.starts, not both")
     if "start" in rd:
         start = v.vector(rd["start"], "robots.start", 3)
+    elif "starts" in rd:
+        start = (0.0, 0.0, 0.0)  # replaced by starts[0] below
     else:
         start = (world.width / 2.0, world.height / 2.0, 0.0)
         cell = cell_index(grid, resolution, start[0], start[1])
