@@ -122,7 +122,9 @@ class FollowerConfig:
     max_yaw_rate: float = 1.0  # rad/s
     tolerance: float = 0.3  # m, waypoint reached
     heading_gain: float = 2.0  # rad/s per rad of heading error
-    stuck_ticks: int = 50  # skip a waypoint after this many ticks without progress
+    stuck_ticks: int = 30  # ticks without progress before a recovery manoeuvre
+    recovery_ticks: int = 12  # length of the back-up-and-turn manoeuvre
+    max_retries: int = 3  # recoveries before the waypoint is skipped
 
 
 @dataclass
@@ -140,6 +142,9 @@ class WaypointFollower:
     _route: np.ndarray | None = None
     _best_dist: float = math.inf
     _no_progress: int = 0
+    _recover: int = 0
+    _retries: int = 0
+    _turn_sign: float = 1.0
     done: bool = False
 
     def _next_leg(self, xy: np.ndarray) -> None:
@@ -151,6 +156,7 @@ class WaypointFollower:
                 self._best_dist, self._no_progress = math.inf, 0
                 return
             self.index += 1  # unreachable waypoint: skip it
+            self._retries = 0
         if self.loop and len(self.waypoints):
             self.index = 0
             self._route = None
@@ -162,6 +168,11 @@ class WaypointFollower:
         xy = np.array([x, y])
         if self.done:
             return 0.0, 0.0
+        if self._recover > 0:  # blocked (another robot, most likely): back up and turn
+            self._recover -= 1
+            if self._recover == 0:
+                self._route = None  # re-route from wherever we are now
+            return -0.5 * self.cfg.speed, self._turn_sign * self.cfg.max_yaw_rate
         if self._route is None or len(self._route) == 0:
             self._next_leg(xy)
             if self.done or self._route is None:
@@ -172,6 +183,7 @@ class WaypointFollower:
             self._route = self._route[1:]
             if len(self._route) == 0:
                 self.index += 1
+                self._retries = 0
                 self._route = None
             return self.command(x, y, yaw) if not self.done else (0.0, 0.0)
         if dist < self._best_dist - 1e-3:
@@ -179,8 +191,16 @@ class WaypointFollower:
         else:
             self._no_progress += 1
             if self._no_progress > self.cfg.stuck_ticks:
-                self._route = self._route[1:]
                 self._best_dist, self._no_progress = math.inf, 0
+                self._retries += 1
+                if self._retries > self.cfg.max_retries:  # give this waypoint up
+                    self.index += 1
+                    self._retries = 0
+                    self._route = None
+                    return 0.0, 0.0
+                self._recover = self.cfg.recovery_ticks
+                self._turn_sign = -self._turn_sign
+                return 0.0, 0.0
         err = math.atan2(target[1] - y, target[0] - x) - yaw
         err = (err + math.pi) % (2 * math.pi) - math.pi
         w = max(-self.cfg.max_yaw_rate, min(self.cfg.max_yaw_rate, self.cfg.heading_gain * err))

@@ -83,7 +83,7 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
             "localization-node", *ros_args({"robots": robots, "use_sim_time": True})]))
     if search:
         procs.append(ProcSpec("search_agents", ["scripted-driver", *ros_args({
-            "robots": search, "pattern": "lawnmower", "speed": scn.robots.thrust1,
+            "robots": search, "pattern": "lawnmower", "speed": scn.robots.thrust2,
             "use_sim_time": True})]))
     if "mdp_agent" in robots:
         if args.mdp == "mdp" and _have("mdp-agent"):

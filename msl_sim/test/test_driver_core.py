@@ -72,3 +72,11 @@ def test_follower_reaches_waypoints_in_a_kinematic_rollout():
             break
     assert f.done
     assert math.hypot(x - 3.0, y - 3.0) < 0.3
+
+
+def test_follower_backs_up_and_retries_when_blocked_then_skips_the_waypoint():
+    cfg = FollowerConfig(stuck_ticks=5, recovery_ticks=3, max_retries=1)
+    f = WaypointFollower(np.array([[5.0, 0.0], [0.0, 5.0]]), None, cfg)
+    cmds = [f.command(0.0, 0.0, 0.0) for _ in range(40)]  # never moves: blocked
+    assert any(v < 0 for v, _ in cmds)  # a back-up manoeuvre happened
+    assert f.index >= 1  # the blocked waypoint was eventually skipped
