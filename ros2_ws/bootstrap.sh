@@ -23,7 +23,7 @@ FORCE=0
 [ "${1:-}" = "--force" ] && FORCE=1
 
 log() { printf '[bootstrap] %s\n' "$*" >&2; }
-mkdir -p "$STAMPS"
+mkdir -p "$STAMPS" "$WS/log"
 
 # ---------------------------------------------------------------- 1. venv
 req_hash=$(cat "$WS/requirements-ros.txt" "$WS/requirements-py.txt" | sha1sum | cut -d' ' -f1)
