@@ -12,6 +12,7 @@ ENTRY_POINTS: list[str] = [
     "scripted-driver = msl_sim.scripted_driver:main",
     "msl-mission = msl_sim.mission:main",
     "msl-scenario = msl_sim.scenario_cli:main",
+    "msl-bag = msl_sim.bag.cli:main",
 ]
 
 setup(
