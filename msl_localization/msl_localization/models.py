@@ -1,0 +1,536 @@
+"""Map, motion and measurement models of the particle filter (pure numpy, no rclpy).
+
+State of a particle: ``(x, y, yaw)`` in the map frame (metres, radians, REP 103:
+x east, y north, yaw counter-clockwise from east). Every function is vectorised
+over particles: arrays of particles have shape ``(N, 3)``.
+
+* :class:`GridMap` — the occupancy grid the filter knows (same convention as
+  ``nav_msgs/OccupancyGrid`` and ``msl_sim.world.World``): a bool array
+  ``(rows, cols)``, True = obstacle, row 0 is the southern-most row, cell
+  ``(c, r)`` covers ``[x0 + c·res, x0 + (c+1)·res) × [y0 + r·res, y0 + (r+1)·res)``.
+  A particle inside an obstacle or off the map gets weight zero (log-weight
+  ``-inf``).
+* :func:`sample_motion` — odometry motion model: the body-frame odometry
+  increment ``(dx, dy, dyaw)`` is perturbed with noise proportional to the
+  motion (Thrun et al., *Probabilistic Robotics*, §5.4) plus a world-frame
+  diffusion ``speed_std·dt`` that absorbs what the odometry cannot see (the
+  tide current of §5.3.3–5.3.4, wheel slip).
+* :func:`log_likelihood` — beacon measurement models (§5.3.5, §6.4): ranges
+  or TDoA range differences, each a mixture of a Gaussian around the predicted
+  value and a uniform "reverberation" outlier density (the beam-model mixture
+  of *Probabilistic Robotics* §6.3, restricted to the hit and random parts).
+* :func:`position_crb` — Cramér–Rao bound of the beacon geometry for one
+  reading (Fisher information of the same mixture model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from msl_localization.errors import FilterConfigError, MeasurementError
+
+FloatArray = NDArray[np.float64]
+
+LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
+    """Wrap angles (rad, any shape) to ``[-pi, pi]``."""
+    a = np.asarray(a, dtype=float)
+    return a - TWO_PI * np.rint(a * (1.0 / TWO_PI))
+
+
+# --------------------------------------------------------------------------- map
+
+
+class GridMap:
+    """Occupancy grid known to the filter (read-only).
+
+    Parameters
+    ----------
+    grid:
+        ``(rows, cols)`` bool, True = obstacle; row 0 is the southern-most row.
+    resolution:
+        Cell size, metres (> 0).
+    origin:
+        Map-frame position (m) of the lower-left corner of cell (0, 0).
+    """
+
+    def __init__(
+        self, grid: ArrayLike, resolution: float, origin: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        g = np.array(grid, dtype=bool, copy=True)
+        if g.ndim != 2 or g.shape[0] < 1 or g.shape[1] < 1:
+            raise FilterConfigError("map.grid", f"must be a non-empty 2-D array, got {g.shape}")
+        if not (math.isfinite(resolution) and resolution > 0.0):
+            raise FilterConfigError("map.resolution", f"must be > 0, got {resolution}")
+        if len(origin) != 2 or not all(math.isfinite(float(o)) for o in origin):
+            raise FilterConfigError("map.origin", f"must be two finite numbers, got {origin}")
+        g.setflags(write=False)
+        self.grid: NDArray[np.bool_] = g
+        # Free-cell lookup with a one-cell obstacle border, flattened, so that
+        # off-map positions need no branch: index clip(cell, -1, n) + 1.
+        self._free_padded = np.pad(~g, 1, constant_values=False).ravel()
+        self.resolution = float(resolution)
+        self.origin = (float(origin[0]), float(origin[1]))
+        self.rows, self.cols = g.shape
+        # Flat indices (r * cols + c) of the free cells, for uniform sampling.
+        self._free_flat = np.flatnonzero(~g.ravel())
+        if self._free_flat.size == 0:
+            raise FilterConfigError("map.grid", "has no free cell")
+
+    @classmethod
+    def from_occupancy(
+        cls,
+        data: ArrayLike,
+        width: int,
+        height: int,
+        resolution: float,
+        origin: tuple[float, float] = (0.0, 0.0),
+        threshold: int = 50,
+    ) -> GridMap:
+        """Build from ``nav_msgs/OccupancyGrid`` data (row-major from the origin cell).
+
+        Cells with a value ``>= threshold`` (obstacle) or ``< 0`` (unknown) are
+        treated as not free: the filter never believes in a cell it has no
+        evidence is free.
+        """
+        d = np.asarray(data, dtype=np.int16)
+        if d.size != width * height:
+            raise FilterConfigError(
+                "map.data", f"has {d.size} cells, expected width*height = {width * height}"
+            )
+        grid = d.reshape(height, width)
+        return cls((grid >= threshold) | (grid < 0), resolution, origin)
+
+    @property
+    def width(self) -> float:
+        """Map width, metres."""
+        return self.cols * self.resolution
+
+    @property
+    def height(self) -> float:
+        """Map height, metres."""
+        return self.rows * self.resolution
+
+    @property
+    def diagonal(self) -> float:
+        """Length of the map's diagonal, metres (default outlier range)."""
+        return math.hypot(self.width, self.height)
+
+    @property
+    def free_fraction(self) -> float:
+        """Fraction of cells that are free."""
+        return self._free_flat.size / self.grid.size
+
+    def cell_of(self, xy: ArrayLike) -> NDArray[np.int64]:
+        """Cell ``(col, row)`` of positions ``(..., 2)`` m; ``-1, -1`` off the map."""
+        xy = np.asarray(xy, dtype=float)
+        c = np.floor((xy[..., 0] - self.origin[0]) / self.resolution)
+        r = np.floor((xy[..., 1] - self.origin[1]) / self.resolution)
+        inside = (c >= 0) & (c < self.cols) & (r >= 0) & (r < self.rows)
+        out = np.stack([c, r], axis=-1)
+        out = np.where(inside[..., None], np.nan_to_num(out, nan=-1.0), -1.0)
+        return out.astype(np.int64)
+
+    def is_free(self, xy: ArrayLike) -> NDArray[np.bool_]:
+        """``(...)`` bool: position ``(..., 2)`` lies in a free cell of the map.
+
+        False off the map, in obstacles and for non-finite positions.
+        """
+        xy = np.asarray(xy, dtype=float)
+        inv = 1.0 / self.resolution
+        # fmax/fmin map NaN to the border (-1), clip far-away values to it.
+        fc = np.fmin(np.fmax((xy[..., 0] - self.origin[0]) * inv, -1.0), float(self.cols))
+        fr = np.fmin(np.fmax((xy[..., 1] - self.origin[1]) * inv, -1.0), float(self.rows))
+        c = np.floor(fc).astype(np.intp)
+        r = np.floor(fr).astype(np.intp)
+        return self._free_padded[(r + 1) * (self.cols + 2) + (c + 1)]
+
+    def sample_free(self, n: int, rng: np.random.Generator) -> FloatArray:
+        """``(n, 2)`` positions uniform over the free area (uniform cell, uniform in it)."""
+        flat = self._free_flat[rng.integers(0, self._free_flat.size, size=n)]
+        r, c = np.divmod(flat, self.cols)
+        u = rng.random((n, 2))
+        x = self.origin[0] + (c + u[:, 0]) * self.resolution
+        y = self.origin[1] + (r + u[:, 1]) * self.resolution
+        return np.stack([x, y], axis=-1)
+
+    def sample_free_poses(self, n: int, rng: np.random.Generator) -> FloatArray:
+        """``(n, 3)`` poses uniform over the free area with uniform yaw in ``[-pi, pi)``."""
+        out = np.empty((n, 3))
+        out[:, :2] = self.sample_free(n, rng)
+        out[:, 2] = rng.uniform(-np.pi, np.pi, size=n)
+        return out
+
+
+# ------------------------------------------------------------------------ motion
+
+
+@dataclass(frozen=True)
+class MotionNoise:
+    """Noise of the odometry motion model.
+
+    ``trans_frac``: std (m) of the translation noise per metre moved, applied
+    to each body-frame axis. ``rot_frac``: std (rad) of the rotation noise per
+    radian turned. ``rot_per_m``: std (rad) of the rotation noise per metre
+    moved. ``speed_std``: std (m/s) of an unmodelled world-frame velocity (the
+    current the odometry does not see); adds ``speed_std·dt`` m of isotropic
+    position noise per update. ``yaw_rate_std``: std (rad/s) of an unmodelled
+    yaw rate; adds ``yaw_rate_std·dt`` rad per update.
+    """
+
+    trans_frac: float = 0.1
+    rot_frac: float = 0.05
+    rot_per_m: float = 0.05
+    speed_std: float = 0.3
+    yaw_rate_std: float = 0.1
+
+    def validate(self, prefix: str = "motion") -> None:
+        """Raise :class:`FilterConfigError` for a negative or non-finite std."""
+        for name in ("trans_frac", "rot_frac", "rot_per_m", "speed_std", "yaw_rate_std"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise FilterConfigError(f"{prefix}.{name}", f"must be finite and >= 0, got {v}")
+
+
+def compose(pose: ArrayLike, delta: ArrayLike) -> FloatArray:
+    """SE(2) composition ``pose ⊕ delta``: apply body-frame increments.
+
+    ``pose`` ``(..., 3)`` and ``delta`` ``(..., 3)`` (broadcast); returns ``(..., 3)``.
+    """
+    pose = np.asarray(pose, dtype=float)
+    delta = np.asarray(delta, dtype=float)
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    x = pose[..., 0] + c * delta[..., 0] - s * delta[..., 1]
+    y = pose[..., 1] + s * delta[..., 0] + c * delta[..., 1]
+    yaw = wrap_angle(pose[..., 2] + delta[..., 2])
+    return np.stack([x, y, yaw], axis=-1)
+
+
+def odom_increment(prev: ArrayLike, curr: ArrayLike) -> FloatArray:
+    """Body-frame increment ``prev⁻¹ ⊕ curr`` between two odometry poses ``(..., 3)``.
+
+    This is what ``msl_sim.batch.StepResult.odom_delta`` reports per tick;
+    ``compose(prev, odom_increment(prev, curr)) == curr``.
+    """
+    prev = np.asarray(prev, dtype=float)
+    curr = np.asarray(curr, dtype=float)
+    dx = curr[..., 0] - prev[..., 0]
+    dy = curr[..., 1] - prev[..., 1]
+    c, s = np.cos(prev[..., 2]), np.sin(prev[..., 2])
+    return np.stack(
+        [c * dx + s * dy, -s * dx + c * dy, wrap_angle(curr[..., 2] - prev[..., 2])], axis=-1
+    )
+
+
+def sample_motion(
+    particles: FloatArray,
+    delta: ArrayLike,
+    dt: float,
+    noise: MotionNoise,
+    rng: np.random.Generator,
+    extra_std: ArrayLike | None = None,
+) -> FloatArray:
+    """Move particles ``(N, 3)`` by a noisy body-frame odometry increment.
+
+    ``delta`` = ``(dx, dy, dyaw)`` (m, m, rad) in the frame of the previous
+    pose, ``dt`` the time it covers (s). Per particle the pose is composed
+    with the increment and perturbed by independent Gaussians:
+
+    * translation: std ``trans_frac·|d|`` on each body axis — isotropic, so it
+      is the same std on the world axes — plus the world-frame diffusion
+      ``speed_std·dt``;
+    * rotation: std ``rot_frac·|dyaw| + rot_per_m·|d| + yaw_rate_std·dt``;
+    * ``extra_std`` ``(3,)`` (x m, y m, yaw rad): further independent noise
+      (the filter passes its pending roughening here, so roughening costs no
+      extra random draws).
+
+    Independent Gaussians on one axis add in variance, so one draw per axis
+    and particle suffices. Returns a new ``(N, 3)`` array with contiguous
+    columns (Fortran order), the layout the filter keeps; yaw in ``[-pi, pi]``.
+    """
+    d = np.asarray(delta, dtype=float)
+    n = particles.shape[0]
+    trans = math.hypot(d[0], d[1])
+    var_xy = (noise.trans_frac * trans) ** 2 + (noise.speed_std * dt) ** 2
+    s_yaw = noise.rot_frac * abs(d[2]) + noise.rot_per_m * trans + noise.yaw_rate_std * dt
+    ex = (0.0, 0.0, 0.0) if extra_std is None else extra_std
+    sx = math.sqrt(var_xy + ex[0] ** 2)
+    sy = math.sqrt(var_xy + ex[1] ** 2)
+    syaw = math.sqrt(s_yaw**2 + ex[2] ** 2)
+    e = rng.standard_normal((3, n))
+    x, y, th = particles[:, 0], particles[:, 1], particles[:, 2]
+    th32 = th.astype(np.float32)  # float32 trig is SIMD; 1e-7 rad is plenty here
+    c, s = np.cos(th32), np.sin(th32)
+    out = np.empty((3, n))  # rows = columns of the (N, 3) result
+    out[0] = x + (c * d[0] - s * d[1]) + sx * e[0]
+    out[1] = y + (s * d[0] + c * d[1]) + sy * e[1]
+    yaw = th + d[2] + syaw * e[2]
+    out[2] = yaw - TWO_PI * np.rint(yaw * (1.0 / TWO_PI))
+    return out.T
+
+
+# ------------------------------------------------------------------- measurement
+
+RANGE = "range"
+TDOA = "tdoa"
+MODELS = (RANGE, TDOA)
+
+
+@dataclass(frozen=True)
+class BeaconReading:
+    """One round of beacon pings (mirrors ``msl_interfaces/BeaconRanges``).
+
+    ``model``: ``"range"`` (``values[i]`` = distance to beacon i, m) or
+    ``"tdoa"`` (``values[i]`` = distance to beacon i minus distance to the
+    reference beacon, m; the reference's own value is 0). ``beacon_xy``
+    ``(B, 2)`` m; ``values`` ``(B,)`` with NaN for a missed ping; ``std``
+    ``(B,)`` m, standard deviation of each value's Gaussian noise;
+    ``reference`` index of the TDoA reference beacon; ``outlier_prob`` the
+    driver's estimate of the reverberation-outlier probability (0 if unknown);
+    ``max_range`` largest reportable value, m (0 if unknown).
+    """
+
+    model: str
+    beacon_xy: FloatArray
+    values: FloatArray
+    std: FloatArray
+    reference: int = 0
+    outlier_prob: float = 0.0
+    max_range: float = 0.0
+
+    @classmethod
+    def make(
+        cls,
+        model: str,
+        beacon_xy: ArrayLike,
+        values: ArrayLike,
+        std: ArrayLike | float,
+        reference: int = 0,
+        outlier_prob: float = 0.0,
+        max_range: float = 0.0,
+    ) -> BeaconReading:
+        """Build and validate a reading (``std`` may be a scalar)."""
+        b = np.asarray(beacon_xy, dtype=float)
+        v = np.asarray(values, dtype=float)
+        s = np.broadcast_to(np.asarray(std, dtype=float), v.shape).copy()
+        r = cls(model, b, v, s, int(reference), float(outlier_prob), float(max_range))
+        r.validate()
+        return r
+
+    def validate(self) -> None:
+        """Raise :class:`MeasurementError` unless the reading is usable.
+
+        Checks: known model, matching sizes, finite beacon positions, positive
+        finite std for every present value, at least one present value
+        (ranges) or one present difference plus the reference (TDoA).
+        """
+        if self.model not in MODELS:
+            raise MeasurementError(f"unknown beacon model {self.model!r}")
+        b, v, s = self.beacon_xy, self.values, self.std
+        if b.ndim != 2 or b.shape[1] != 2 or b.shape[0] < 1:
+            raise MeasurementError(f"beacon_xy must be (B, 2), got {b.shape}")
+        if v.shape != (b.shape[0],) or s.shape != (b.shape[0],):
+            raise MeasurementError(
+                f"sizes differ: {b.shape[0]} beacons, {v.shape} values, {s.shape} std"
+            )
+        if not np.all(np.isfinite(b)):
+            raise MeasurementError("non-finite beacon position")
+        present = ~np.isnan(v)
+        if np.any(np.isinf(v)):
+            raise MeasurementError("infinite value")
+        if not np.all(np.isfinite(s[present]) & (s[present] > 0)):
+            raise MeasurementError("std must be finite and > 0 for every present value")
+        if not (0.0 <= self.outlier_prob < 1.0) or not math.isfinite(self.max_range):
+            raise MeasurementError("outlier_prob must be in [0, 1), max_range finite")
+        if self.model == RANGE:
+            if not present.any():
+                raise MeasurementError("every range is missing (NaN)")
+            if np.any(v[present] < 0):
+                raise MeasurementError("negative range")
+        else:
+            if not 0 <= self.reference < b.shape[0]:
+                raise MeasurementError(f"reference index {self.reference} out of range")
+            others = present.copy()
+            others[self.reference] = False
+            if not present[self.reference] or not others.any():
+                raise MeasurementError("TDoA needs the reference and at least one difference")
+
+
+@dataclass(frozen=True)
+class MeasurementModel:
+    """How the filter weighs a beacon reading.
+
+    ``min_outlier_prob``: the outlier weight is ``max(reading.outlier_prob,
+    min_outlier_prob)`` — a small floor keeps one bad ping from wiping out
+    every particle near the truth. ``std_scale``: multiplies the reading's
+    std (> 1 flattens the likelihood, useful with few particles). ``min_std``
+    (m): floor on the std. ``outlier_range`` (m): width of the uniform outlier
+    density; 0 = the reading's ``max_range``, else the map's diagonal.
+    """
+
+    min_outlier_prob: float = 0.02
+    std_scale: float = 1.0
+    min_std: float = 0.05
+    outlier_range: float = 0.0
+
+    def validate(self, prefix: str = "measurement") -> None:
+        """Raise :class:`FilterConfigError` for an invalid setting."""
+        if not 0.0 <= self.min_outlier_prob < 1.0:
+            raise FilterConfigError(f"{prefix}.min_outlier_prob", "must be in [0, 1)")
+        if not (math.isfinite(self.std_scale) and self.std_scale > 0):
+            raise FilterConfigError(f"{prefix}.std_scale", "must be > 0")
+        if not (math.isfinite(self.min_std) and self.min_std >= 0):
+            raise FilterConfigError(f"{prefix}.min_std", "must be >= 0")
+        if not (math.isfinite(self.outlier_range) and self.outlier_range >= 0):
+            raise FilterConfigError(f"{prefix}.outlier_range", "must be >= 0")
+
+    def effective(
+        self, reading: BeaconReading, default_range: float
+    ) -> tuple[FloatArray, float, float]:
+        """``(std (B,), outlier_prob, outlier_width)`` used for ``reading``.
+
+        ``outlier_width`` is the width (m) of the uniform outlier density:
+        ``[0, R]`` for ranges, ``[-R, R]`` (width 2R) for TDoA differences.
+        """
+        std = np.maximum(reading.std * self.std_scale, self.min_std)
+        eps = max(reading.outlier_prob, self.min_outlier_prob)
+        r = self.outlier_range or reading.max_range or default_range
+        width = r if reading.model == RANGE else 2.0 * r
+        return std, eps, width
+
+
+def mixture_logpdf(residual: FloatArray, std: FloatArray, eps: float, width: float) -> FloatArray:
+    """Log of ``(1-eps)·N(residual; 0, std²) + eps/width`` (elementwise, broadcast)."""
+    g = -0.5 * (residual / std) ** 2 - np.log(std) - LOG_SQRT_2PI
+    if eps <= 0.0:
+        return g
+    return np.logaddexp(math.log1p(-eps) + g, math.log(eps / width))
+
+
+def predict_measurement(xy: FloatArray, reading: BeaconReading) -> FloatArray:
+    """Predicted values ``(N, B)`` for positions ``(N, 2)`` (reference column 0 in TDoA)."""
+    b = reading.beacon_xy
+    d = np.hypot(xy[:, 0:1] - b[None, :, 0], xy[:, 1:2] - b[None, :, 1])
+    if reading.model == TDOA:
+        d = d - d[:, reading.reference : reading.reference + 1]
+    return d
+
+
+def log_likelihood(
+    xy: FloatArray,
+    reading: BeaconReading,
+    model: MeasurementModel,
+    default_range: float,
+) -> FloatArray:
+    """Log-likelihood ``(N,)`` of ``reading`` at positions ``xy`` ``(N, 2)`` m.
+
+    Per present value: ``(1-ε)·N(z; h(x), σ²) + ε/W`` (see
+    :meth:`MeasurementModel.effective`); values are independent given the
+    position, so the log-likelihood is the sum over values. Missing values
+    (NaN) carry no information and are skipped; in TDoA mode the reference
+    beacon's own entry (always 0) is skipped too. For TDoA the independence
+    assumption ignores the correlation the shared reference range introduces
+    (the usual approximation; each difference's std is the reading's).
+    ``default_range`` (m) bounds the outlier density when neither the model
+    nor the reading gives one. Any memory layout of ``xy`` works; contiguous
+    columns (Fortran order) are fastest.
+    """
+    std, eps, width = model.effective(reading, default_range)
+    use = ~np.isnan(reading.values)
+    if reading.model == TDOA:
+        use[reading.reference] = False
+    idx = np.flatnonzero(use)
+    x = xy[:, 0]
+    y = xy[:, 1]
+    b = reading.beacon_xy
+    dx = x[None, :] - b[idx, 0][:, None]  # (K, N), K present values
+    dy = y[None, :] - b[idx, 1][:, None]
+    d = np.sqrt(dx * dx + dy * dy)
+    if reading.model == TDOA:
+        rx = x - b[reading.reference, 0]
+        ry = y - b[reading.reference, 1]
+        d -= np.sqrt(rx * rx + ry * ry)[None, :]
+    res = reading.values[idx][:, None] - d
+    s = std[idx][:, None]
+    if eps / width < 1e-6 or idx.size > 30:
+        return mixture_logpdf(res, s, eps, width).sum(axis=0)
+    # Linear domain in float32 (exp and log are SIMD-vectorised there, 2-4x
+    # faster than float64; the relative error ~1e-7 is far below the model's
+    # own). Every factor is >= eps/width > 0, so the product of at most 30
+    # factors cannot underflow (eps/width >= 1e-6 is checked); one log per
+    # particle instead of one per value.
+    res *= res
+    res *= -0.5 / (s * s)
+    g = np.exp(res.astype(np.float32))
+    g *= ((1.0 - eps) / (s * math.sqrt(2.0 * math.pi))).astype(np.float32)
+    g += np.float32(eps / width)
+    return np.log(np.prod(g, axis=0)).astype(np.float64)
+
+
+# ------------------------------------------------------------ Cramér–Rao bound
+
+
+def mixture_fisher_information(std: float, eps: float, width: float) -> float:
+    """Fisher information (1/m²) about a location from one mixture-model value.
+
+    For ``p(z) = (1-eps)·N(z; mu, std²) + eps/width`` the information about
+    ``mu`` is ``∫ ((1-eps)·φ'(z))² / p(z) dz`` (the uniform part has no
+    derivative); 1/std² when ``eps == 0``. Integrated numerically over
+    ±12 std (the Gaussian derivative is negligible beyond).
+    """
+    if eps <= 0.0:
+        return 1.0 / std**2
+    z = np.linspace(-12.0 * std, 12.0 * std, 8001)
+    phi = np.exp(-0.5 * (z / std) ** 2) / (std * math.sqrt(2 * math.pi))
+    dphi = -z / std**2 * phi
+    p = (1 - eps) * phi + eps / width
+    return float(np.trapezoid(((1 - eps) * dphi) ** 2 / p, z))
+
+
+def position_crb(
+    xy: ArrayLike,
+    reading: BeaconReading,
+    model: MeasurementModel | None = None,
+    default_range: float = 0.0,
+) -> FloatArray:
+    """Cramér–Rao bound ``(M, 2, 2)`` (m²) on the position from one reading.
+
+    ``xy`` ``(M, 2)``: true positions. Uses the beacon geometry, the reading's
+    std and the outlier mixture (via :func:`mixture_fisher_information`)
+    with the present values of ``reading`` only (NaNs are ignored; the
+    values themselves are not used). With ``model=None`` the reading's own
+    noise is used unchanged (no floors). The Fisher information is
+    ``J = Σ_i I_i g_i g_iᵀ`` with ``g_i`` the gradient of the predicted value
+    (unit vector from the beacon for ranges, difference of unit vectors for
+    TDoA, consistent with the independence assumption of
+    :func:`log_likelihood`); the bound is ``J⁻¹`` (``inf`` where singular).
+    """
+    xy = np.atleast_2d(np.asarray(xy, dtype=float))
+    if model is None:
+        model = MeasurementModel(min_outlier_prob=0.0, std_scale=1.0, min_std=0.0)
+    std, eps, width = model.effective(reading, default_range or 1.0)
+    use = ~np.isnan(reading.values)
+    if reading.model == TDOA:
+        use[reading.reference] = False
+    info = np.array(
+        [mixture_fisher_information(float(s), eps, width) for s in std[use]]
+    )  # (K,) — few beacons, not a hot path
+    b = reading.beacon_xy
+    diff = xy[:, None, :] - b[None, :, :]  # (M, B, 2)
+    u = diff / np.maximum(np.linalg.norm(diff, axis=-1, keepdims=True), 1e-9)
+    g = u[:, use, :]
+    if reading.model == TDOA:
+        g = g - u[:, reading.reference : reading.reference + 1, :]
+    j = np.einsum("k,mki,mkj->mij", info, g, g)
+    out = np.full_like(j, np.inf)
+    det = j[:, 0, 0] * j[:, 1, 1] - j[:, 0, 1] * j[:, 1, 0]
+    ok = det > 1e-12 * np.maximum(np.trace(j, axis1=1, axis2=2) ** 2, 1e-300)
+    out[ok] = np.linalg.inv(j[ok])
+    return out
