@@ -71,6 +71,8 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
     sim_params: dict[str, object] = {
         "scenario": scenario_arg, "perfect_localization": perfect, "mode": args.mode,
         "output_dir": str(out), "use_sim_time": False,
+        # with a recorder, wait until it reads every per-robot topic: nothing is lost
+        "wait_subscribers": 1 if args.record else 0, "start_timeout": 20.0,
     }
     if args.seed is not None:
         sim_params["seed"] = args.seed

@@ -43,6 +43,15 @@ from msl_sim.world import World
 NODE_NAME = "msl_sim"
 
 
+def _set_planar(pose: object, xyyaw: np.ndarray) -> None:
+    """Write (x, y, yaw) into a geometry_msgs/Pose in place (no new objects)."""
+    x, y, yaw = (float(v) for v in xyyaw)
+    pose.position.x = x
+    pose.position.y = y
+    pose.orientation.z = math.sin(0.5 * yaw)
+    pose.orientation.w = math.cos(0.5 * yaw)
+
+
 @dataclass(frozen=True)
 class SimConfig:
     """Parameters of the simulator node (defaults mirrored in config/sim.yaml)."""
@@ -54,6 +63,7 @@ class SimConfig:
     lockstep_timeout: float = -1.0  # wall s; -1: the scenario's mission.lockstep_timeout
     lost_after: int = -1  # ticks; -1: the scenario's mission.lost_after
     start_timeout: float = 10.0  # wall s to wait for every robot's cmd_vel publisher
+    wait_subscribers: int = 0  # also wait until every per-robot topic has this many readers
     realtime_factor: float = 1.0  # realtime mode: sim seconds per wall second
     output_dir: str = ""  # where report.json goes; "" = ./msl_runs/<scenario>-<stamp>
     write_report: bool = True
@@ -166,6 +176,36 @@ class SimNode(Node):
         self._beacon_std = float64_array(np.full(len(self._beacon_ids), s.beacons.noise_std))
         self._model = (BeaconRanges.MODEL_TDOA if s.beacons.model == "tdoa"
                        else BeaconRanges.MODEL_RANGE)
+        # One message object per robot and topic, mutated every tick: only the stamp
+        # and the readings change (publish() serialises immediately, so reuse is safe).
+        self._msgs: list[dict[str, object]] = []
+        for name in self.robots:
+            o = Odometry()
+            o.header.frame_id = C.odom_frame(name)
+            o.child_frame_id = C.base_frame(name)
+            b = BeaconRanges()
+            b.header.frame_id = C.MAP_FRAME
+            b.model = self._model
+            b.beacon_ids = self._beacon_ids
+            b.beacon_x = self._beacon_x
+            b.beacon_y = self._beacon_y
+            b.std = self._beacon_std
+            b.reference_index = int(s.beacons.reference)
+            b.outlier_prob = float(s.beacons.outlier_prob)
+            b.max_range = float(self.world.beacon_max_range)
+            g = GradientReading()
+            g.header.frame_id = C.base_frame(name)
+            g.ray_angles = self._ray_angles
+            g.ray_length = float(s.sensors.ray_length)
+            g.noise_std = float(s.sensors.noise_std)
+            gt = Odometry()
+            gt.header.frame_id = C.MAP_FRAME
+            gt.child_frame_id = C.base_frame(name)
+            pw = PoseWithCovarianceStamped()
+            pw.header.frame_id = C.MAP_FRAME
+            pw.pose.covariance[0] = pw.pose.covariance[7] = pw.pose.covariance[35] = 1e-6
+            self._msgs.append({"odom": o, "beacons": b, "gradient": g, "truth": gt, "pose": pw})
+        self._clock_msg = Clock()
 
     def _publish_markers(self) -> None:
         arr = MarkerArray()
@@ -228,9 +268,8 @@ class SimNode(Node):
         t = self.tick * self.dt
         stamp = to_time_msg(t)
         self.t_ns = stamp_ns(stamp)
-        clk = Clock()
-        clk.clock = stamp
-        self.pub_clock.publish(clk)
+        self._clock_msg.clock = stamp
+        self.pub_clock.publish(self._clock_msg)
         sim = self.sim
         grad = sim.sense_gradient()
         beac = sim.sense_beacons()
@@ -238,53 +277,32 @@ class SimNode(Node):
         odom = sim.odom[0]
         self.truth_by_stamp[self.t_ns] = pose.copy()
         self.truth_by_stamp.pop(self.t_ns - 60 * int(self.dt * 1e9), None)
-        s = self.scn
-        for r, name in enumerate(self.robots):
-            p = self.pubs[r]
-            o = Odometry()
+        for r in range(len(self.robots)):
+            p, m = self.pubs[r], self._msgs[r]
+            o = m["odom"]
             o.header.stamp = stamp
-            o.header.frame_id = C.odom_frame(name)
-            o.child_frame_id = C.base_frame(name)
-            set_pose(o.pose.pose, *odom[r])
+            _set_planar(o.pose.pose, odom[r])
             o.twist.twist.linear.x = float(self._last_exec[r, 0])
             o.twist.twist.angular.z = float(self._last_exec[r, 1])
             p["odom"].publish(o)
-            b = BeaconRanges()
+            b = m["beacons"]
             b.header.stamp = stamp
-            b.header.frame_id = C.MAP_FRAME
-            b.model = self._model
-            b.beacon_ids = self._beacon_ids
-            b.beacon_x = self._beacon_x
-            b.beacon_y = self._beacon_y
             b.value = float64_array(beac[0, r])
-            b.std = self._beacon_std
-            b.reference_index = int(s.beacons.reference)
-            b.outlier_prob = float(s.beacons.outlier_prob)
-            b.max_range = float(self.world.beacon_max_range)
             p["beacons"].publish(b)
-            g = GradientReading()
+            g = m["gradient"]
             g.header.stamp = stamp
-            g.header.frame_id = C.base_frame(name)
-            g.ray_angles = self._ray_angles
-            g.ray_length = float(s.sensors.ray_length)
             g.concentration = float32_array(grad.concentration[0, r])
-            g.obstacle = [bool(v) for v in grad.obstacle[0, r]]
+            g.obstacle = grad.obstacle[0, r].tolist()
             g.center_concentration = float(grad.center[0, r])
-            g.noise_std = float(s.sensors.noise_std)
             p["gradient"].publish(g)
-            gt = Odometry()
+            gt = m["truth"]
             gt.header.stamp = stamp
-            gt.header.frame_id = C.MAP_FRAME
-            gt.child_frame_id = C.base_frame(name)
-            set_pose(gt.pose.pose, *pose[r])
+            _set_planar(gt.pose.pose, pose[r])
             p["truth"].publish(gt)
             if "pose" in p:
-                pw = PoseWithCovarianceStamped()
+                pw = m["pose"]
                 pw.header.stamp = stamp
-                pw.header.frame_id = C.MAP_FRAME
-                set_pose(pw.pose.pose, *pose[r])
-                pw.pose.covariance[0] = pw.pose.covariance[7] = 1e-6
-                pw.pose.covariance[35] = 1e-6
+                _set_planar(pw.pose.pose, pose[r])
                 p["pose"].publish(pw)
 
     # ------------------------------------------------------------ callbacks
@@ -391,20 +409,24 @@ class SimNode(Node):
     def _live(self) -> np.ndarray:
         return ~self.lost
 
+    def _not_ready(self) -> list[str]:
+        """Robots without a cmd_vel publisher yet, and topics short of readers."""
+        waiting = [n for n in self.robots
+                   if self.count_publishers(C.robot_topic(n, C.CMD_VEL)) == 0]
+        if self.cfg.wait_subscribers > 0:
+            pubs = [self.pub_clock, *(pub for p in self.pubs for pub in p.values())]
+            waiting += [pub.topic_name for pub in pubs
+                        if pub.get_subscription_count() < self.cfg.wait_subscribers]
+        return waiting
+
     def _wait_for_controllers(self, ex: SingleThreadedExecutor) -> None:
         deadline = time.monotonic() + self.cfg.start_timeout
-        while rclpy.ok(context=self.context) and time.monotonic() < deadline:
-            waiting = [n for n in self.robots
-                       if self.count_publishers(C.robot_topic(n, C.CMD_VEL)) == 0]
-            if not waiting:
-                break
+        waiting = self._not_ready()
+        while waiting and rclpy.ok(context=self.context) and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
-        else:
-            if self.cfg.start_timeout > 0:
-                waiting = [n for n in self.robots
-                           if self.count_publishers(C.robot_topic(n, C.CMD_VEL)) == 0]
-                if waiting:
-                    self.get_logger().warning(f"starting without controllers for {waiting}")
+            waiting = self._not_ready()
+        if waiting:
+            self.get_logger().warning(f"starting before these are ready: {waiting}")
         # let discovery settle so the first readings are not lost
         end = time.monotonic() + 0.3
         while time.monotonic() < end:
