@@ -12,17 +12,29 @@ I = intensity × gain), summed over the sources:
 - ``gaussian``        I·exp(−d²/(2s²))
 - ``inverse_square``  I / (1 + (d/s)²)   (the +1 keeps it finite at the source)
 - ``exponential``     I·exp(−d/s)
-- ``geodesic``        I·exp(−d_g/s), d_g the shortest path around obstacles
-  (§5.4.2, Fig. 5.15: the thesis builds the field with dynamic programming
-  from the source node; we use Dijkstra on the 8-connected free grid without
-  corner cutting, which is the same recursion with exact costs). A query point
-  p in cell c gets d_g(p) = min over the free neighbours n of c that are
-  reachable by a straight line (n = c, the 4 sides, and the diagonals whose two
-  side cells are free) of D[n] + |p − centre(n)|, and directly |p − source| when
-  the source's cell is such a neighbour. This makes the field continuous
-  across cell borders and exact next to the source; D is the graph distance
-  from the source point to each cell centre. Points in obstacles, off the map
-  or not connected to the source get 0.
+- ``geodesic``        I·exp(−d_g/s), d_g the path length around obstacles
+  (§5.4.2, Fig. 5.15, where the thesis builds the field by dynamic
+  programming from the source node). D(v), the shortest path from the source
+  point to every free-cell corner v, is precomputed once per source with
+  ``scipy.sparse.csgraph.dijkstra`` on the graph of cell corners: inside each
+  free cell its sides and diagonals, across two side-by-side free cells the
+  knight moves (16 directions: at most 2.7 % longer than the straight line
+  far from the source, where 8 directions are off by up to 8 %). No edge enters an
+  obstacle and nothing squeezes between two obstacles that touch only at a
+  corner; paths may run along an obstacle's side and bend at its corner. A
+  point p of cell c gets d_g(p) = |p − s| + the bilinear interpolation over c
+  of the detour D(v) − |v − s| at c's four corners. Near the source (within
+  ``_GEO_SIGHT`` cells) D is exact: the source joins every corner it sees.
+  This deviates on purpose from "graph distance of the cell centre + |p −
+  centre|": that field jumps by up to 0.75 m at cell borders next to walls
+  (measured on fig515_geodesic), which a gradient-following robot would
+  read as spurious gradients. The interpolated detour is continuous, never
+  below the Euclidean distance, exactly Euclidean where the source is in
+  sight nearby, and zero at the source; in open space it is within 2.7 % of
+  Euclidean (measured: max +2.2 %, median +0.4 % on a 30 x 20 open map).
+  Behind a wall the interpolated detour can be up to ~10 % shorter than the
+  true path inside the cells where the path bends. Points in obstacles, off
+  the map or not connected to the source get 0.
 
 The Euclidean profiles are defined everywhere (also inside obstacles); the
 sensors never report a value there (they flag the ray as an obstacle).
@@ -38,10 +50,9 @@ from scipy.sparse.csgraph import dijkstra
 
 from msl_sim.scenario import TIDE_FACTORS, Scenario, free_region, spread_poses
 
-# The 9 neighbour offsets (dc, dr) of a cell, own cell first.
-_OFFSETS = np.array(
-    [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=np.int64
-)
+#: Radius in cells of the block around a geodesic source whose cell corners the
+#: source joins directly when it sees them.
+_GEO_SIGHT = 4
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -121,11 +132,12 @@ class World:
         self.ray_length: float = scenario.sensors.ray_length
 
         # Neighbour validity shared by every geodesic source: (rows*cols, 9) bool.
-        self._nbr_valid, self._nbr_index = self._neighbour_tables()
-        self._geo: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for i, prof in enumerate(self.source_profile):
-            if prof == "geodesic":
-                self._geo[i] = self._geodesic_tables(i)
+        self._geo: dict[int, np.ndarray] = {}
+        if "geodesic" in self.source_profile:
+            self._geo_graph = self._corner_graph()
+            for i, prof in enumerate(self.source_profile):
+                if prof == "geodesic":
+                    self._geo[i] = self._geodesic_tables(i)
         self._frozen = True
 
     def __setattr__(self, name: str, value: object) -> None:
@@ -297,11 +309,13 @@ class World:
     def geodesic_distance(self, i: int, xy: np.ndarray) -> np.ndarray:
         """Path length in m around obstacles from geodesic source ``i`` to points (..., 2).
 
+        d(p) = |p − s| + bilinear interpolation, over p's cell, of the detour
+        D(v) − |v − s| at the cell's four corners (see the module doc).
         inf in obstacles, off the map and where the source cannot be reached.
         """
         if i not in self._geo:
             raise ValueError(f"source {i} is not geodesic")
-        dn, near = self._geo[i]
+        detour = self._geo[i]  # (rows*cols, 4): SW, SE, NW, NE corners
         xy = np.asarray(xy, dtype=float)
         shape = xy.shape[:-1]
         p = xy.reshape(-1, 2)
@@ -310,71 +324,125 @@ class World:
         c = np.where(ok, cr[:, 0], 0)
         r = np.where(ok, cr[:, 1], 0)
         flat = r * self.cols + c
-        cand = dn[flat]  # (N, 9), inf where not a valid neighbour
-        ncx = (c[:, None] + _OFFSETS[None, :, 0] + 0.5) * self.resolution
-        ncy = (r[:, None] + _OFFSETS[None, :, 1] + 0.5) * self.resolution
-        d = np.min(cand + np.hypot(p[:, 0:1] - ncx, p[:, 1:2] - ncy), axis=1)
-        direct = np.hypot(p[:, 0] - self.source_xy[i, 0], p[:, 1] - self.source_xy[i, 1])
-        d = np.where(near[flat], np.minimum(d, direct), d)
-        d = np.where(ok & self.free_mask.reshape(-1)[flat], d, np.inf)
-        return d.reshape(shape)
+        fx = np.clip(p[:, 0] / self.resolution - c, 0.0, 1.0)
+        fy = np.clip(p[:, 1] / self.resolution - r, 0.0, 1.0)
+        ex = detour[flat]
+        reach = ok & np.isfinite(ex[:, 0])  # a free cell's corners are all reachable or none
+        ex = np.where(reach[:, None], ex, 0.0)
+        interp = (ex[:, 0] * (1.0 - fx) + ex[:, 1] * fx) * (1.0 - fy) + (
+            ex[:, 2] * (1.0 - fx) + ex[:, 3] * fx
+        ) * fy
+        d = np.hypot(p[:, 0] - self.source_xy[i, 0], p[:, 1] - self.source_xy[i, 1]) + interp
+        return np.where(reach, d, np.inf).reshape(shape)
 
     # ------------------------------------------------------------------ geodesic tables
 
-    def _neighbour_tables(self) -> tuple[np.ndarray, np.ndarray]:
-        """valid (rows*cols, 9) bool and index (rows*cols, 9) int of straight-line neighbours.
+    def _corner_graph(self) -> tuple[np.ndarray, np.ndarray, csr_matrix]:
+        """The graph of free-cell corners shared by every geodesic source.
 
-        Neighbour n of free cell c is valid when n is on the map and free and,
-        for a diagonal, both cells sharing a side with c and n are free (no
-        corner cutting).
+        Returns corner_id (rows*cols, 4) node of each cell's SW, SE, NW, NE
+        corner; node_xy (n_nodes, 2) in m; and the graph (n_nodes + 1 nodes,
+        the last one left free for the source) with, inside every free cell,
+        its 4 sides (res) and 2 diagonals (res·√2), and across every two
+        side-by-side free cells the 2 knight moves (res·√5). No edge enters an
+        obstacle; edges may run along an obstacle's side or touch its corner.
+        A corner shared by exactly two diagonal free cells between two
+        obstacles is split into two nodes, so nothing passes a zero-width gap.
         """
-        rows, cols = self.rows, self.cols
+        rows, cols, res = self.rows, self.cols, self.resolution
         free = self.free_mask
-        pad = np.zeros((rows + 2, cols + 2), dtype=bool)
-        pad[1:-1, 1:-1] = free
         rr, cc = np.mgrid[0:rows, 0:cols]
-        valid = np.zeros((rows, cols, 9), dtype=bool)
-        index = np.zeros((rows, cols, 9), dtype=np.int64)
-        for k, (dc, dr) in enumerate(_OFFSETS):
-            ok = free & pad[1 + dr : rows + 1 + dr, 1 + dc : cols + 1 + dc]
-            if dc != 0 and dr != 0:
-                ok = ok & pad[1 + dr : rows + 1 + dr, 1 : cols + 1]
-                ok = ok & pad[1 : rows + 1, 1 + dc : cols + 1 + dc]
-            valid[:, :, k] = ok
-            index[:, :, k] = np.clip(rr + dr, 0, rows - 1) * cols + np.clip(cc + dc, 0, cols - 1)
-        return valid.reshape(-1, 9), index.reshape(-1, 9)
 
-    def _geodesic_tables(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """Per-source lookup tables: dn (rows*cols, 9) = D[neighbour] or inf, near (rows*cols,)."""
-        n = self.rows * self.cols
-        valid, index = self._nbr_valid, self._nbr_index
-        res = self.resolution
-        # Graph: cell nodes 0..n-1 (8-connected, no corner cutting) + virtual source node n.
-        src_rows, src_cols, weights = [], [], []
-        step = np.hypot(_OFFSETS[:, 0], _OFFSETS[:, 1]) * res
-        cells = np.arange(n)
-        for k in range(1, 9):
-            m = valid[:, k]
-            src_rows.append(cells[m])
-            src_cols.append(index[m, k])
-            weights.append(np.full(int(m.sum()), step[k]))
-        sx, sy = self.source_xy[i]
-        sc, sr = (int(v) for v in self.cell_of(np.array([sx, sy])))
-        s_flat = sr * self.cols + sc
-        # The source point sees its own cell and every valid neighbour of it in a straight line.
-        vis = index[s_flat][valid[s_flat]]
-        vis_xy = self.cell_center(vis % self.cols, vis // self.cols)
-        src_rows.append(np.full(vis.size, n))
-        src_cols.append(vis)
-        # csgraph treats explicit zeros as missing edges: a source exactly at a cell
-        # centre would lose its own cell, so the edge length is floored at 1e-12 m.
-        weights.append(np.maximum(np.hypot(vis_xy[:, 0] - sx, vis_xy[:, 1] - sy), 1e-12))
-        graph = csr_matrix(
-            (np.concatenate(weights), (np.concatenate(src_rows), np.concatenate(src_cols))),
-            shape=(n + 1, n + 1),
+        def vid(c: np.ndarray, r: np.ndarray) -> np.ndarray:
+            return r * (cols + 1) + c
+
+        corner = np.stack(
+            [vid(cc, rr), vid(cc + 1, rr), vid(cc, rr + 1), vid(cc + 1, rr + 1)], axis=-1
+        )  # (rows, cols, 4)
+        n_nodes = (rows + 1) * (cols + 1)
+        # Pinch vertices (interior vertex (i, j)); cells around it: SW, SE, NW, NE.
+        sw, se = free[:-1, :-1], free[:-1, 1:]
+        nw, ne = free[1:, :-1], free[1:, 1:]
+        pinch_a = sw & ne & ~se & ~nw  # NE cell gets its own SW corner node
+        pinch_b = se & nw & ~sw & ~ne  # NW cell gets its own SE corner node
+        ja, ia = np.nonzero(pinch_a)
+        corner[ja + 1, ia + 1, 0] = n_nodes + np.arange(ja.size)
+        n_nodes += ja.size
+        jb, ib = np.nonzero(pinch_b)
+        corner[jb + 1, ib, 1] = n_nodes + np.arange(jb.size)
+        n_nodes += jb.size
+        node_xy = np.zeros((n_nodes, 2))
+        for k, (ox, oy) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
+            node_xy[corner[..., k].ravel()] = np.stack(
+                [(cc + ox).ravel() * res, (rr + oy).ravel() * res], axis=-1
+            )
+        heads, tails, lengths = [], [], []
+
+        def add(a: np.ndarray, b: np.ndarray, length: float) -> None:
+            heads.extend((a, b))
+            tails.extend((b, a))
+            lengths.extend((np.full(a.size, length), np.full(a.size, length)))
+
+        fc = corner[free]  # (n_free, 4)
+        for a, b in ((0, 1), (2, 3), (0, 2), (1, 3)):
+            add(fc[:, a], fc[:, b], res)
+        add(fc[:, 0], fc[:, 3], res * math.sqrt(2.0))
+        add(fc[:, 1], fc[:, 2], res * math.sqrt(2.0))
+        pair_h = free[:, :-1] & free[:, 1:]
+        left, right = corner[:, :-1][pair_h], corner[:, 1:][pair_h]
+        add(left[:, 0], right[:, 3], res * math.sqrt(5.0))
+        add(left[:, 2], right[:, 1], res * math.sqrt(5.0))
+        pair_v = free[:-1, :] & free[1:, :]
+        low, up = corner[:-1, :][pair_v], corner[1:, :][pair_v]
+        add(low[:, 0], up[:, 3], res * math.sqrt(5.0))
+        add(low[:, 1], up[:, 2], res * math.sqrt(5.0))
+        h = np.concatenate(heads)
+        t = np.concatenate(tails)
+        w = np.concatenate(lengths)
+        # Sides shared by two cells appear twice; csr_matrix would sum duplicates.
+        _, first = np.unique(h * (n_nodes + 1) + t, return_index=True)
+        graph = csr_matrix((w[first], (h[first], t[first])), shape=(n_nodes + 1, n_nodes + 1))
+        return corner.reshape(-1, 4), node_xy, graph
+
+    def _geodesic_tables(self, i: int) -> np.ndarray:
+        """Detour table (rows*cols, 4) of source ``i``: D(v) − |v − s| at each cell's corners.
+
+        D is the Dijkstra distance from the source point through the corner
+        graph; the source joins, in straight lines, every corner of the free
+        cells within ``_GEO_SIGHT`` cells of its own that it sees without
+        touching an obstacle, so D is exact near the source.
+        inf for obstacle cells and cells the source cannot reach.
+        """
+        corner, node_xy, graph = self._geo_graph
+        n_nodes = node_xy.shape[0]
+        s = self.source_xy[i]
+        sc, sr = (int(v) for v in self.cell_of(s))
+        k = _GEO_SIGHT
+        cc, rr = np.meshgrid(
+            np.arange(max(sc - k, 0), min(sc + k + 1, self.cols)),
+            np.arange(max(sr - k, 0), min(sr + k + 1, self.rows)),
         )
-        dist = dijkstra(graph, directed=True, indices=n)[:n]
-        dn = np.where(valid, dist[index], np.inf)
-        near = np.zeros(n, dtype=bool)
-        near[vis] = True  # the source cell is a valid neighbour of these cells (symmetric)
-        return _readonly(dn), _readonly(near)
+        cells = (rr * self.cols + cc).ravel()
+        cells = cells[self.free_mask.reshape(-1)[cells]]
+        nodes = corner[cells].ravel()  # (n_cells * 4,)
+        centres = np.repeat(self.cell_center(cells % self.cols, cells // self.cols), 4, axis=0)
+        # Aim a hair inside the cell that owns the corner node, so touching the
+        # obstacle at the corner itself does not count as blocked.
+        aim = node_xy[nodes] + 1e-9 * (centres - node_xy[nodes])
+        seen = ~self.segment_blocked(np.broadcast_to(s, aim.shape), aim)
+        own = sr * self.cols + sc
+        seen |= np.repeat(cells == own, 4)  # the source's own cell is convex and free
+        nodes = nodes[seen]
+        legs = np.hypot(node_xy[nodes, 0] - s[0], node_xy[nodes, 1] - s[1])
+        # csgraph treats explicit zeros as missing edges: floor the length at 1e-12 m.
+        # Duplicate (node) entries are summed by csr_matrix: keep each node once.
+        nodes, first = np.unique(nodes, return_index=True)
+        src_edges = csr_matrix(
+            (np.maximum(legs[first], 1e-12), (np.full(nodes.size, n_nodes), nodes)),
+            shape=graph.shape,
+        )
+        dist = dijkstra(graph + src_edges, directed=True, indices=n_nodes)[:n_nodes]
+        euclid = np.hypot(node_xy[:, 0] - s[0], node_xy[:, 1] - s[1])
+        detour = dist[corner] - euclid[corner]
+        detour[~self.free_mask.reshape(-1)] = np.inf
+        return _readonly(np.maximum(detour, 0.0))
