@@ -107,7 +107,6 @@ def ros(ros_domain: int) -> Iterator[object]:
 
 def spin_until(node: object, predicate: Callable[[], bool], timeout: float) -> bool:
     """Spin ``node`` until ``predicate()`` is true or ``timeout`` wall seconds pass."""
-    import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
     ex = SingleThreadedExecutor(context=node.context)
@@ -121,7 +120,7 @@ def spin_until(node: object, predicate: Callable[[], bool], timeout: float) -> b
         return predicate()
     finally:
         ex.remove_node(node)
-        _ = rclpy  # keep import for side effects in type checkers
+        ex.shutdown(timeout_sec=0)  # release its guard condition before the context goes
 
 
 PYTHON = sys.executable

@@ -156,3 +156,85 @@ def test_bad_parameter_makes_the_simulator_exit_with_code_2(launch):
     proc = launch(["msl-sim", "--ros-args", "-p", "mode:=warp"], name="bad-param")
     assert proc.proc.wait(timeout=30) == 2
     assert "mode" in proc.output()
+
+
+def test_confirmations_attenuate_sources_and_end_the_mission_with_a_report(launch, ros, tmp_path):
+    import json
+
+    from visualization_msgs.msg import MarkerArray
+
+    from msl_interfaces.msg import MissionStatus, SourceReport
+    from msl_sim import contract as C
+
+    status: list[MissionStatus] = []
+    markers: list[MarkerArray] = []
+    ros.create_subscription(MissionStatus, C.MISSION_STATUS.name, status.append,
+                            _qos(C.MISSION_STATUS.qos))
+    ros.create_subscription(MarkerArray, C.SIM_MARKERS.name, markers.append,
+                            _qos(C.SIM_MARKERS.qos))
+    pub = ros.create_publisher(SourceReport, C.SOURCES_CONFIRMED.name,
+                               _qos(C.SOURCES_CONFIRMED.qos))
+    out = tmp_path / "run"
+    sim = launch(["msl-sim", "--ros-args", "-p", f"scenario:={DATA / 'two_rooms.yaml'}",
+                  "-p", f"output_dir:={out}", "-p", "start_timeout:=0.5",
+                  # nobody answers: every tick waits 0.05 s, so 300 ticks last ~15 s
+                  "-p", "lockstep_timeout:=0.05", "-p", "lost_after:=1000000",
+                  "-p", "status_every:=1"], name="sim")
+    assert spin_until(ros, lambda: bool(markers) and bool(status), timeout=20)
+
+    def confirm(x, y):
+        m = SourceReport()
+        m.robot = "mdp_agent"
+        m.position.x, m.position.y = x, y
+        pub.publish(m)
+
+    confirm(3.5, 3.5)  # no source within 1 m: a false report
+    assert spin_until(ros, lambda: status[-1].false_reports == 1, timeout=10)
+    confirm(7.3, 2.6)
+    assert spin_until(ros, lambda: status[-1].sources_confirmed == 1, timeout=10)
+    # the confirmed source's marker turned green
+    assert spin_until(ros, lambda: any(
+        mk.ns == "sources" and mk.id == 0 and mk.color.g > 0.5 for mk in markers[-1].markers),
+        timeout=10)
+    confirm(2.5, 1.6)
+    assert spin_until(ros, lambda: status[-1].state == MissionStatus.STATE_FINISHED, timeout=10)
+    assert status[-1].termination == "all_sources"
+    assert sim.proc.wait(timeout=20) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["success"] is True and rep["termination"] == "all_sources"
+    assert rep["false_reports"] == 1
+    assert all(s["confirmed_at_s"] is not None for s in rep["sources"])
+    assert rep["sources"][0]["error_m"] == pytest.approx(math.hypot(0.2, 0.1), abs=1e-6)
+
+
+def test_realtime_mode_steps_at_wall_rate_and_latest_command_wins(launch, ros):
+    from geometry_msgs.msg import TwistStamped
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+
+    from msl_sim import contract as C
+
+    clocks: list[float] = []
+    truth: list[float] = []
+    ros.create_subscription(Clock, C.CLOCK.name,
+                            lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9),
+                            _qos(C.CLOCK.qos))
+    ros.create_subscription(Odometry, C.robot_topic("agent_0", C.GROUND_TRUTH),
+                            lambda m: truth.append(m.pose.pose.position.x),
+                            _qos(C.GROUND_TRUTH.qos))
+    pub = ros.create_publisher(TwistStamped, C.robot_topic("agent_0", C.CMD_VEL),
+                               _qos(C.CMD_VEL.qos))
+    launch(["msl-sim", "--ros-args", "-p", f"scenario:={DATA / 'two_rooms.yaml'}",
+            "-p", "mode:=realtime", "-p", "write_report:=false", "-p", "start_timeout:=0.0"],
+           name="sim-rt")
+    assert spin_until(ros, lambda: len(clocks) >= 2, timeout=20)
+    t0, n0 = time.monotonic(), len(clocks)
+    cmd = TwistStamped()
+    cmd.twist.linear.x = 0.5  # unstamped: realtime mode takes the latest command anyway
+    end = time.monotonic() + 2.0
+    while time.monotonic() < end:
+        pub.publish(cmd)
+        spin_until(ros, lambda: False, timeout=0.05)
+    rate = (len(clocks) - n0) / (time.monotonic() - t0)
+    assert 6.0 < rate < 14.0, rate  # dt = 0.1 s at realtime_factor 1: ~10 ticks/s
+    assert truth[-1] > truth[0] + 0.3  # moved east under the latest command
