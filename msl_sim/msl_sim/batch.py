@@ -208,19 +208,20 @@ class BatchSim:
         heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)  # (W, R, 2)
         target = self.pose[..., :2] + (d[..., None] * heading + (current * dt)[:, None, :])
 
-        moved = np.zeros((W, R), dtype=bool)
-        min_sep = 2.0 * wd.radius
-        for r in range(R):
-            p = self.pose[:, r, :2]
-            q = target[:, r]
-            ok = wd.is_free(q) & ~wd.segment_blocked(p, q)
-            if R > 1:
-                others = np.delete(self.pose[:, :, :2], r, axis=1)  # (W, R-1, 2)
+        # Map edge and obstacles do not depend on the other robots: all at once.
+        moved = wd.is_free(target) & ~wd.segment_blocked(self.pose[..., :2], target)  # (W, R)
+        if R > 1:
+            min_sep = 2.0 * wd.radius
+            for r in range(R):  # robots in index order: r sees the new positions of robots < r
+                p = self.pose[:, r, :2]
+                q = target[:, r]
+                others = self.pose[:, np.arange(R) != r, :2]  # (W, R-1, 2)
                 d_new = np.hypot(q[:, None, 0] - others[..., 0], q[:, None, 1] - others[..., 1])
                 d_old = np.hypot(p[:, None, 0] - others[..., 0], p[:, None, 1] - others[..., 1])
-                ok &= ~np.any((d_new < min_sep) & (d_new < d_old), axis=1)
-            self.pose[:, r, :2] = np.where(ok[:, None], q, p)
-            moved[:, r] = ok
+                moved[:, r] &= ~np.any((d_new < min_sep) & (d_new < d_old), axis=1)
+                self.pose[:, r, :2] = np.where(moved[:, r, None], q, p)
+        else:
+            self.pose[..., :2] = np.where(moved[..., None], target, self.pose[..., :2])
 
         # Odometry: executed body motion only (no current), with noise.
         d_exec = np.where(moved, d, 0.0)

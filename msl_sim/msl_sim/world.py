@@ -90,6 +90,7 @@ class World:
         self.width: float = self.cols * self.resolution
         self.height: float = self.rows * self.resolution
         self.free_mask: np.ndarray = _readonly(~self.grid)
+        self._cell_max = _readonly(np.array([self.cols - 1, self.rows - 1], dtype=np.int64))
 
         starts = scenario.start_poses()
         reach = np.zeros_like(self.grid)
@@ -207,42 +208,34 @@ class World:
         lo = np.minimum(pp, qq)
         hi = np.maximum(pp, qq)
         # Closed cell c touches [lo, hi] iff c*res <= hi and (c+1)*res >= lo.
-        c_lo = np.floor(lo / res).astype(np.int64) - 1
-        c_hi = np.floor(hi / res).astype(np.int64)
-        c_lo[:, 0] = np.clip(c_lo[:, 0], 0, self.cols - 1)
-        c_lo[:, 1] = np.clip(c_lo[:, 1], 0, self.rows - 1)
-        c_hi[:, 0] = np.clip(c_hi[:, 0], 0, self.cols - 1)
-        c_hi[:, 1] = np.clip(c_hi[:, 1], 0, self.rows - 1)
+        top = self._cell_max
+        c_lo = np.minimum(np.maximum(np.floor(lo / res).astype(np.int64) - 1, 0), top)
+        c_hi = np.minimum(np.maximum(np.floor(hi / res).astype(np.int64), 0), top)
         span = np.max(c_hi - c_lo, axis=0) + 1  # (2,) cells in x and y to test
-        oc = np.arange(span[0])[None, :, None]
-        orow = np.arange(span[1])[None, None, :]
-        cc = c_lo[:, 0, None, None] + oc  # (N, Kc, 1)
-        rr = c_lo[:, 1, None, None] + orow  # (N, 1, Kr)
+        cc = c_lo[:, 0, None, None] + np.arange(span[0])[None, :, None]  # (N, Kc, 1)
+        rr = c_lo[:, 1, None, None] + np.arange(span[1])[None, None, :]  # (N, 1, Kr)
         inside = (cc <= c_hi[:, 0, None, None]) & (rr <= c_hi[:, 1, None, None])
-        cc_i = np.minimum(cc, self.cols - 1)
-        rr_i = np.minimum(rr, self.rows - 1)
-        occ = inside & self.grid[rr_i, cc_i]  # (N, Kc, Kr)
-        if not np.any(occ):
-            return np.zeros(shape, dtype=bool)
-        # Liang-Barsky clipping of p + t (q - p), t in [0, 1], against each closed cell.
-        d = qq - pp
-
-        def slab(p0: np.ndarray, dd: np.ndarray, amin: np.ndarray, amax: np.ndarray):
+        occ = inside & self.grid[np.minimum(rr, top[1]), np.minimum(cc, top[0])]  # (N, Kc, Kr)
+        seg, kc, kr = np.nonzero(occ)
+        out = np.zeros(p.shape[0], dtype=bool)
+        if seg.size:
+            # Liang-Barsky clipping of p + t (q - p), t in [0, 1], against each closed cell.
+            p0 = pp[seg]
+            dd = qq[seg] - p0
+            amin = np.stack([cc[seg, kc, 0], rr[seg, 0, kr]], axis=-1) * res
+            amax = amin + res
+            moving = dd != 0.0
             with np.errstate(divide="ignore", invalid="ignore"):
                 t1 = (amin - p0) / dd
                 t2 = (amax - p0) / dd
-            moving = dd != 0.0
-            inside_slab = (p0 >= amin) & (p0 <= amax)
-            t_lo = np.where(moving, np.minimum(t1, t2), np.where(inside_slab, -np.inf, np.inf))
-            t_hi = np.where(moving, np.maximum(t1, t2), np.where(inside_slab, np.inf, -np.inf))
-            return t_lo, t_hi
-
-        tx0, tx1 = slab(pp[:, 0, None, None], d[:, 0, None, None], cc * res, (cc + 1) * res)
-        ty0, ty1 = slab(pp[:, 1, None, None], d[:, 1, None, None], rr * res, (rr + 1) * res)
-        t_lo = np.maximum(np.maximum(tx0, ty0), 0.0)
-        t_hi = np.minimum(np.minimum(tx1, ty1), 1.0)
-        hit = occ & (t_lo <= t_hi) & (t_hi > 0.0)
-        return (np.any(hit, axis=(1, 2)) & good).reshape(shape)
+            in_slab = (p0 >= amin) & (p0 <= amax)
+            t_lo = np.where(moving, np.minimum(t1, t2), np.where(in_slab, -np.inf, np.inf))
+            t_hi = np.where(moving, np.maximum(t1, t2), np.where(in_slab, np.inf, -np.inf))
+            lo_t = np.maximum(np.max(t_lo, axis=1), 0.0)
+            hi_t = np.minimum(np.min(t_hi, axis=1), 1.0)
+            hit = (lo_t <= hi_t) & (hi_t > 0.0)
+            out[seg[hit]] = True
+        return (out & good).reshape(shape)
 
     def cell_center(self, col: np.ndarray, row: np.ndarray) -> np.ndarray:
         """Centres (..., 2) in m of cells given by int arrays ``col``, ``row``."""
