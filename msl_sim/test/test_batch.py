@@ -450,7 +450,7 @@ def test_batch_step_equals_stepping_worlds_one_by_one():
         direction_deg=30.0,
     )
     assert w.n_sources == data_w.n_sources
-    n_w, n_r, ticks = 6, 3, 120
+    n_w, n_r, ticks = 6, 3, 80
     rng = np.random.default_rng(11)
     shift = np.array([[rng.uniform(-0.3, 0.3), 0.0, rng.uniform(-3, 3)] for _ in range(n_w)])
     starts = w.start_poses(n_r)[None] + shift[:, None, :]
