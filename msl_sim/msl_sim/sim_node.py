@@ -417,6 +417,9 @@ class SimNode(Node):
             pubs = [self.pub_clock, *(pub for p in self.pubs for pub in p.values())]
             waiting += [pub.topic_name for pub in pubs
                         if pub.get_subscription_count() < self.cfg.wait_subscribers]
+            # commands come from other processes: count readers besides ourselves
+            waiting += [t for t in (C.robot_topic(n, C.CMD_VEL) for n in self.robots)
+                        if self.count_subscribers(t) < 1 + self.cfg.wait_subscribers]
         return waiting
 
     def _wait_for_controllers(self, ex: SingleThreadedExecutor) -> None:
