@@ -66,7 +66,9 @@ from msl_localization.models import (
     GridMap,
     MeasurementModel,
     MotionNoise,
+    PreparedReading,
     log_likelihood,
+    prepare_reading,
     sample_motion,
     wrap_angle,
 )
@@ -230,28 +232,26 @@ def _summary(
     particles: FloatArray, weights: ArrayLike | None = None
 ) -> tuple[Estimate, FloatArray]:
     """Estimate and the spread ``(3,)`` (max − min of x, y and the yaw residuals)."""
-    p = particles
-    n = p.shape[0]
-    w = None if weights is None else np.asarray(weights, dtype=float) / np.sum(weights)
+    q = particles.T  # (3, N) view: contiguous rows in the filter's layout
+    n = q.shape[1]
+    th32 = q[2].astype(np.float32)  # float32 trig (SIMD); sums accumulate in float64
+    sn = np.sin(th32)
+    cs = np.cos(th32)
     r = np.empty((3, n))
-    th32 = p[:, 2].astype(np.float32)  # float32 trig (SIMD); the sums are float64
-    sn = np.sin(th32).astype(np.float64)
-    cs = np.cos(th32).astype(np.float64)
-    if w is None:
-        mx = float(p[:, 0].sum()) / n
-        my = float(p[:, 1].sum()) / n
-        yaw = math.atan2(sn.sum(), cs.sum())
+    if weights is None:
+        mean = q[:2].sum(axis=1) / n
+        yaw = math.atan2(sn.sum(dtype=np.float64), cs.sum(dtype=np.float64))
     else:
-        mx = float(w @ p[:, 0])
-        my = float(w @ p[:, 1])
-        yaw = math.atan2(w @ sn, w @ cs)
-    r[0] = p[:, 0] - mx
-    r[1] = p[:, 1] - my
-    r[2] = p[:, 2] - yaw
-    r[2] -= TWO_PI * np.rint(r[2] * (1.0 / TWO_PI))
-    cov = (r @ r.T) / n if w is None else (r * w) @ r.T
+        w = np.asarray(weights, dtype=float)
+        w = w / w.sum()
+        mean = q[:2] @ w
+        yaw = math.atan2(float(sn @ w), float(cs @ w))
+    np.subtract(q[:2], mean[:, None], out=r[:2])
+    r2 = np.subtract(q[2], yaw, out=r[2])
+    r2 -= TWO_PI * np.rint(r2 * (1.0 / TWO_PI))
+    cov = (r @ r.T) / n if weights is None else (r * w) @ r.T
     spread = r.max(axis=1) - r.min(axis=1)
-    return Estimate(np.array([mx, my, yaw]), cov), spread
+    return Estimate(np.array([mean[0], mean[1], yaw]), cov), spread
 
 
 def estimate(particles: FloatArray, weights: ArrayLike | None = None) -> Estimate:
@@ -342,6 +342,8 @@ class ParticleFilter:
         # Roughening std (3,) decided at the last correction, applied with the
         # next motion (same distribution, no extra random draws).
         self._rough_sigma: FloatArray | None = None
+        self._prep_for: BeaconReading | None = None
+        self._prep: PreparedReading | None = None
 
     # ----------------------------------------------------------- state control
 
@@ -424,8 +426,13 @@ class ParticleFilter:
         The measurement log-likelihood, and ``-inf`` (weight zero) for a
         particle inside an obstacle or off the map.
         """
-        ll = log_likelihood(particles[:, :2], reading, self.config.measurement, self.map.diagonal)
-        ll[~self.map.is_free(particles[:, :2])] = -np.inf
+        if reading is not self._prep_for:  # constants once per reading
+            self._prep = prepare_reading(reading, self.config.measurement, self.map.diagonal)
+            self._prep_for = reading
+        ll = log_likelihood(
+            particles, reading, self.config.measurement, self.map.diagonal, self._prep
+        )
+        ll[~self.map.is_free(particles)] = -np.inf
         return ll
 
     def _global_init(self, reading: BeaconReading) -> None:
@@ -466,14 +473,16 @@ class ParticleFilter:
             else:
                 self.w_slow += slow * (w_avg - self.w_slow)
                 self.w_fast += fast * (w_avg - self.w_fast)
+        sel: NDArray[np.int64] | None = None  # composed indices of all passes
         for k in range(cfg.passes):
-            w = log_normalize(ll)
+            w = np.exp(ll - np.max(ll))  # unnormalised is fine for the resamplers
             if cfg.variant == "kld" and k == 0:
                 idx = self._kld_indices(p, w)
             else:
                 idx = self._resample(w, self.rng, None)
-            p = take_rows(p, idx)
+            sel = idx if sel is None else sel[idx]
             ll = ll[idx]
+        p = take_rows(p, sel)
         est, spread = _summary(p)
         if slow > 0 and self.w_slow > 0:
             prob = max(0.0, 1.0 - self.w_fast / self.w_slow)

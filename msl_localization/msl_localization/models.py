@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -79,6 +80,8 @@ class GridMap:
         self.resolution = float(resolution)
         self.origin = (float(origin[0]), float(origin[1]))
         self.rows, self.cols = g.shape
+        self._origin2 = np.array(self.origin)
+        self._hi2 = np.array([float(self.cols), float(self.rows)])
         # Flat indices (r * cols + c) of the free cells, for uniform sampling.
         self._free_flat = np.flatnonzero(~g.ravel())
         if self._free_flat.size == 0:
@@ -141,16 +144,26 @@ class GridMap:
     def is_free(self, xy: ArrayLike) -> NDArray[np.bool_]:
         """``(...)`` bool: position ``(..., 2)`` lies in a free cell of the map.
 
-        False off the map, in obstacles and for non-finite positions.
+        Extra trailing columns (a yaw) are ignored. False off the map, in
+        obstacles and for non-finite positions.
         """
         xy = np.asarray(xy, dtype=float)
-        inv = 1.0 / self.resolution
-        # fmax/fmin map NaN to the border (-1), clip far-away values to it.
-        fc = np.fmin(np.fmax((xy[..., 0] - self.origin[0]) * inv, -1.0), float(self.cols))
-        fr = np.fmin(np.fmax((xy[..., 1] - self.origin[1]) * inv, -1.0), float(self.rows))
-        c = np.floor(fc).astype(np.intp)
-        r = np.floor(fr).astype(np.intp)
-        return self._free_padded[(r + 1) * (self.cols + 2) + (c + 1)]
+        if xy.ndim == 2:  # the hot path: (N, 2) or (N, 3) particles
+            q = xy[:, :2].T
+            o, hi = self._origin2[:, None], self._hi2[:, None]
+        else:
+            q = np.moveaxis(xy[..., :2], -1, 0)  # (2, ...) view
+            col = (2,) + (1,) * (q.ndim - 1)
+            o, hi = self._origin2.reshape(col), self._hi2.reshape(col)
+        f = q - o
+        f *= 1.0 / self.resolution
+        # fmax/fmin send NaN and far-away values to the obstacle border.
+        np.fmax(f, -1.0, out=f)
+        np.fmin(f, hi, out=f)
+        np.floor(f, out=f)
+        flat = (f[1] * (self.cols + 2) + f[0]).astype(np.intp)
+        flat += self.cols + 3  # (r + 1)·(cols + 2) + (c + 1)
+        return self._free_padded[flat]
 
     def sample_free(self, n: int, rng: np.random.Generator) -> FloatArray:
         """``(n, 2)`` positions uniform over the free area (uniform cell, uniform in it)."""
@@ -188,8 +201,13 @@ class MotionNoise:
     trans_frac: float = 0.1
     rot_frac: float = 0.05
     rot_per_m: float = 0.05
-    speed_std: float = 0.3
-    yaw_rate_std: float = 0.1
+    # Large on purpose: the tide current (up to 1.5·thrust1 = 0.75 m/s in the
+    # shipped scenarios) is invisible to the odometry, and yaw is observable
+    # only through motion. Chosen with msl-locbench (docs/localization.md):
+    # 0.3 m/s lost track in the tide world, 1.0 m/s costs ~0.01 m of tracking
+    # RMSE in the walls world.
+    speed_std: float = 1.0
+    yaw_rate_std: float = 0.3
 
     def validate(self, prefix: str = "motion") -> None:
         """Raise :class:`FilterConfigError` for a negative or non-finite std."""
@@ -261,18 +279,29 @@ def sample_motion(
     var_xy = (noise.trans_frac * trans) ** 2 + (noise.speed_std * dt) ** 2
     s_yaw = noise.rot_frac * abs(d[2]) + noise.rot_per_m * trans + noise.yaw_rate_std * dt
     ex = (0.0, 0.0, 0.0) if extra_std is None else extra_std
-    sx = math.sqrt(var_xy + ex[0] ** 2)
-    sy = math.sqrt(var_xy + ex[1] ** 2)
-    syaw = math.sqrt(s_yaw**2 + ex[2] ** 2)
-    e = rng.standard_normal((3, n))
-    x, y, th = particles[:, 0], particles[:, 1], particles[:, 2]
-    th32 = th.astype(np.float32)  # float32 trig is SIMD; 1e-7 rad is plenty here
-    c, s = np.cos(th32), np.sin(th32)
-    out = np.empty((3, n))  # rows = columns of the (N, 3) result
-    out[0] = x + (c * d[0] - s * d[1]) + sx * e[0]
-    out[1] = y + (s * d[0] + c * d[1]) + sy * e[1]
-    yaw = th + d[2] + syaw * e[2]
-    out[2] = yaw - TWO_PI * np.rint(yaw * (1.0 / TWO_PI))
+    sig = np.array(
+        [
+            [math.sqrt(var_xy + ex[0] ** 2)],
+            [math.sqrt(var_xy + ex[1] ** 2)],
+            [math.sqrt(s_yaw**2 + ex[2] ** 2)],
+        ]
+    )
+    q = particles.T  # (3, N) view
+    out = rng.standard_normal((3, n))  # rows = columns of the (N, 3) result
+    out *= sig
+    out += q
+    # float32 trig is SIMD-vectorised; 1e-7 rad is plenty here. Row 0 of
+    # ``cs`` is cos θ, row 1 is sin θ = cos(θ - π/2).
+    ang = np.empty((2, n), dtype=np.float32)
+    ang[0] = q[2]
+    np.subtract(ang[0], np.float32(math.pi / 2), out=ang[1])
+    cs = np.cos(ang)
+    # x += cos·dx - sin·dy ; y += sin·dx + cos·dy
+    out[:2] += cs * d[0]
+    out[:2] += cs[::-1] * np.array([[-d[1]], [d[1]]])
+    yaw = out[2]
+    yaw += d[2]
+    yaw -= TWO_PI * np.rint(yaw * (1.0 / TWO_PI))
     return out.T
 
 
@@ -423,11 +452,55 @@ def predict_measurement(xy: FloatArray, reading: BeaconReading) -> FloatArray:
     return d
 
 
+class PreparedReading(NamedTuple):
+    """Per-reading constants of :func:`log_likelihood` (computed once per reading)."""
+
+    bx: FloatArray  # (K, 1) x of the beacons with a present value, m
+    by: FloatArray  # (K, 1)
+    z: FloatArray  # (K, 1) the present values, m
+    std: FloatArray  # (K, 1) effective std, m
+    ref: tuple[float, float] | None  # TDoA reference beacon position, m
+    eps: float
+    width: float
+    gain: NDArray[np.float32]  # (K, 1) (1-eps)/(std·sqrt(2π))
+    neg_half_inv_var: FloatArray  # (K, 1) -0.5/std²
+    linear: bool  # the float32 linear-domain path is safe
+
+
+def prepare_reading(
+    reading: BeaconReading, model: MeasurementModel, default_range: float
+) -> PreparedReading:
+    """Constants of the likelihood of ``reading`` under ``model`` (see :func:`log_likelihood`)."""
+    std, eps, width = model.effective(reading, default_range)
+    use = ~np.isnan(reading.values)
+    ref = None
+    if reading.model == TDOA:
+        use[reading.reference] = False
+        rb = reading.beacon_xy[reading.reference]
+        ref = (float(rb[0]), float(rb[1]))
+    idx = np.flatnonzero(use)
+    s = std[idx][:, None]
+    return PreparedReading(
+        bx=reading.beacon_xy[idx, 0][:, None],
+        by=reading.beacon_xy[idx, 1][:, None],
+        z=reading.values[idx][:, None],
+        std=s,
+        ref=ref,
+        eps=eps,
+        width=width,
+        gain=((1.0 - eps) / (s * math.sqrt(2.0 * math.pi))).astype(np.float32),
+        neg_half_inv_var=-0.5 / (s * s),
+        # every factor >= eps/width > 0: a product of <= 30 cannot underflow float32
+        linear=eps / width >= 1e-6 and idx.size <= 30,
+    )
+
+
 def log_likelihood(
     xy: FloatArray,
     reading: BeaconReading,
     model: MeasurementModel,
     default_range: float,
+    prepared: PreparedReading | None = None,
 ) -> FloatArray:
     """Log-likelihood ``(N,)`` of ``reading`` at positions ``xy`` ``(N, 2)`` m.
 
@@ -435,42 +508,39 @@ def log_likelihood(
     :meth:`MeasurementModel.effective`); values are independent given the
     position, so the log-likelihood is the sum over values. Missing values
     (NaN) carry no information and are skipped; in TDoA mode the reference
-    beacon's own entry (always 0) is skipped too. For TDoA the independence
-    assumption ignores the correlation the shared reference range introduces
-    (the usual approximation; each difference's std is the reading's).
-    ``default_range`` (m) bounds the outlier density when neither the model
-    nor the reading gives one. Any memory layout of ``xy`` works; contiguous
-    columns (Fortran order) are fastest.
+    beacon's own entry (always 0) is skipped too. For TDoA this matches the
+    simulator, which adds independent noise to each difference (a real
+    receiver's differences share the reference's noise; then this ignores
+    that correlation, the usual approximation). ``default_range`` (m) bounds
+    the outlier density when neither the model nor the reading gives one.
+    ``prepared``: the result of :func:`prepare_reading` for this reading and
+    model, to skip recomputing it. Any memory layout of ``xy`` works;
+    contiguous columns (Fortran order) are fastest.
     """
-    std, eps, width = model.effective(reading, default_range)
-    use = ~np.isnan(reading.values)
-    if reading.model == TDOA:
-        use[reading.reference] = False
-    idx = np.flatnonzero(use)
+    pr = prepared if prepared is not None else prepare_reading(reading, model, default_range)
     x = xy[:, 0]
     y = xy[:, 1]
-    b = reading.beacon_xy
-    dx = x[None, :] - b[idx, 0][:, None]  # (K, N), K present values
-    dy = y[None, :] - b[idx, 1][:, None]
-    d = np.sqrt(dx * dx + dy * dy)
-    if reading.model == TDOA:
-        rx = x - b[reading.reference, 0]
-        ry = y - b[reading.reference, 1]
-        d -= np.sqrt(rx * rx + ry * ry)[None, :]
-    res = reading.values[idx][:, None] - d
-    s = std[idx][:, None]
-    if eps / width < 1e-6 or idx.size > 30:
-        return mixture_logpdf(res, s, eps, width).sum(axis=0)
-    # Linear domain in float32 (exp and log are SIMD-vectorised there, 2-4x
-    # faster than float64; the relative error ~1e-7 is far below the model's
-    # own). Every factor is >= eps/width > 0, so the product of at most 30
-    # factors cannot underflow (eps/width >= 1e-6 is checked); one log per
-    # particle instead of one per value.
+    dx = x - pr.bx  # (K, N)
+    dy = y - pr.by
+    dx *= dx
+    dy *= dy
+    dx += dy
+    d = np.sqrt(dx, out=dx)
+    if pr.ref is not None:
+        rx = x - pr.ref[0]
+        ry = y - pr.ref[1]
+        d -= np.sqrt(rx * rx + ry * ry)
+    res = np.subtract(pr.z, d, out=d)
+    if not pr.linear:
+        return mixture_logpdf(res, pr.std, pr.eps, pr.width).sum(axis=0)
+    # Linear domain in float32: exp and log are SIMD-vectorised there (2-4x
+    # faster than float64) and the relative error ~1e-7 is far below the
+    # model's own; one log per particle instead of one per value.
     res *= res
-    res *= -0.5 / (s * s)
+    res *= pr.neg_half_inv_var
     g = np.exp(res.astype(np.float32))
-    g *= ((1.0 - eps) / (s * math.sqrt(2.0 * math.pi))).astype(np.float32)
-    g += np.float32(eps / width)
+    g *= pr.gain
+    g += np.float32(pr.eps / pr.width)
     return np.log(np.prod(g, axis=0)).astype(np.float64)
 
 
