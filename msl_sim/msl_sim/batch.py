@@ -210,8 +210,8 @@ class BatchSim:
 
         # Map edge and obstacles do not depend on the other robots: all at once.
         moved = wd.is_free(target) & ~wd.segment_blocked(self.pose[..., :2], target)  # (W, R)
-        if R > 1:
-            min_sep = 2.0 * wd.radius
+        min_sep = 2.0 * wd.radius
+        if R > 1 and self._robots_may_meet(target, min_sep):
             for r in range(R):  # robots in index order: r sees the new positions of robots < r
                 p = self.pose[:, r, :2]
                 q = target[:, r]
@@ -245,6 +245,20 @@ class BatchSim:
         self.tick += 1
         self.tide_level = self._draw_tide()
         return StepResult(moved, odom_delta, np.stack([v, omega], axis=-1), current)
+
+    def _robots_may_meet(self, target: np.ndarray, min_sep: float) -> bool:
+        """Whether any two robots of any world could end this tick closer than ``min_sep``.
+
+        Exact pre-check: robots i, j can only conflict if |p_i − p_j| < min_sep
+        + |step_i| + |step_j|. When no pair can, the ordered per-robot loop
+        would abort nothing and is skipped.
+        """
+        p = self.pose[..., :2]
+        reach = np.hypot(target[..., 0] - p[..., 0], target[..., 1] - p[..., 1])  # (W, R)
+        diff = p[:, :, None, :] - p[:, None, :, :]
+        gap = np.hypot(diff[..., 0], diff[..., 1]) - reach[:, :, None] - reach[:, None, :]
+        gap[:, np.arange(gap.shape[1]), np.arange(gap.shape[1])] = np.inf
+        return bool(np.any(gap < min_sep))
 
     # ------------------------------------------------------------------ sensors
 
