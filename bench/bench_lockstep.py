@@ -92,7 +92,7 @@ def lockstep(robots: int, ticks: int, record: bool, domain: int, tmp: Path) -> d
     sim = subprocess.run(
         ["msl-sim", "--ros-args", "-p", f"scenario:={scn}", "-p", "perfect_localization:=true",
          "-p", f"max_ticks:={ticks}", "-p", f"output_dir:={out}", "-p", "lockstep_timeout:=1.0",
-         "-p", "lost_after:=1000000"],
+         "-p", "lost_after:=1000000", "-p", f"wait_subscribers:={1 if record else 0}"],
         env=env, capture_output=True, text=True, timeout=600)
     for p in procs:
         p.send_signal(signal.SIGINT)

@@ -72,3 +72,19 @@ class Throttle:
             return True
         self.suppressed[key] = self.suppressed.get(key, 0) + 1
         return False
+
+
+def fast_publisher(node: object, msg_type: type, topic: str, spec: QosSpec) -> object:
+    """A publisher without rclpy's default QoS-event handlers.
+
+    rclpy attaches two event handlers (incompatible QoS / type) to every
+    publisher by default, and its executor walks every handler in Python on
+    each wait: with dozens of per-robot publishers that dominated the
+    simulator's tick (4 ms per wait at 8 robots). Subscriptions keep their
+    handlers, so QoS mismatches are still reported on the reading side.
+    """
+    from rclpy.event_handler import PublisherEventCallbacks
+
+    return node.create_publisher(
+        msg_type, topic, qos(spec),
+        event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))

@@ -26,7 +26,7 @@ from msl_sim import params as P
 from msl_sim.driver_core import FollowerConfig, GridRouter, WaypointFollower, lawnmower_waypoints
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, ParameterError
 from msl_sim.msgconv import msg_to_grid, pose_xyyaw
-from msl_sim.ros_common import Throttle, qos
+from msl_sim.ros_common import Throttle, fast_publisher, qos
 
 NODE_NAME = "scripted_driver"
 
@@ -74,7 +74,7 @@ class ScriptedDriver(Node):
         for i, robot in enumerate(self.cfg.robots):
             pose_topic = C.robot_topic(robot, C.POSE) if robot else C.POSE.name
             cmd_topic = C.robot_topic(robot, C.CMD_VEL) if robot else C.CMD_VEL.name
-            self.pubs[robot] = self.create_publisher(TwistStamped, cmd_topic, qos(C.CMD_VEL.qos))
+            self.pubs[robot] = fast_publisher(self, TwistStamped, cmd_topic, C.CMD_VEL.qos)
             self.create_subscription(
                 PoseWithCovarianceStamped, pose_topic,
                 lambda msg, robot=robot, i=i: self._on_pose(robot, i, msg), qos(C.POSE.qos))

@@ -36,7 +36,7 @@ from msl_sim.batch import BatchSim
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, ParameterError
 from msl_sim.msgconv import GridMap, float32_array, float64_array, grid_to_msg, set_pose
 from msl_sim.referee import Referee, Termination
-from msl_sim.ros_common import Throttle, qos, stamp_ns, to_time_msg
+from msl_sim.ros_common import Throttle, fast_publisher, qos, stamp_ns, to_time_msg
 from msl_sim.scenario import Scenario, find_scenario, load_scenario
 from msl_sim.world import World
 
@@ -120,7 +120,7 @@ class SimNode(Node):
         self._last_exec = np.zeros((len(self.robots), 2))  # executed (v, w) of the last tick
 
         # publishers
-        self.pub_clock = self.create_publisher(Clock, C.CLOCK.name, qos(C.CLOCK.qos))
+        self.pub_clock = fast_publisher(self, Clock, C.CLOCK.name, C.CLOCK.qos)
         self.pub_map = self.create_publisher(type(grid_to_msg(self._gridmap())), C.MAP.name,
                                              qos(C.MAP.qos))
         self.pub_status = self.create_publisher(MissionStatus, C.MISSION_STATUS.name,
@@ -130,18 +130,17 @@ class SimNode(Node):
         self.pubs: list[dict[str, object]] = []
         for r, name in enumerate(self.robots):
             p = {
-                "odom": self.create_publisher(Odometry, C.robot_topic(name, C.ODOM),
-                                              qos(C.ODOM.qos)),
-                "beacons": self.create_publisher(BeaconRanges, C.robot_topic(name, C.BEACONS),
-                                                 qos(C.BEACONS.qos)),
-                "gradient": self.create_publisher(
-                    GradientReading, C.robot_topic(name, C.GRADIENT), qos(C.GRADIENT.qos)),
-                "truth": self.create_publisher(Odometry, C.robot_topic(name, C.GROUND_TRUTH),
-                                               qos(C.GROUND_TRUTH.qos)),
+                "odom": fast_publisher(self, Odometry, C.robot_topic(name, C.ODOM), C.ODOM.qos),
+                "beacons": fast_publisher(self, BeaconRanges, C.robot_topic(name, C.BEACONS),
+                                          C.BEACONS.qos),
+                "gradient": fast_publisher(self, GradientReading,
+                                           C.robot_topic(name, C.GRADIENT), C.GRADIENT.qos),
+                "truth": fast_publisher(self, Odometry, C.robot_topic(name, C.GROUND_TRUTH),
+                                        C.GROUND_TRUTH.qos),
             }
             if self.cfg.perfect_localization:
-                p["pose"] = self.create_publisher(
-                    PoseWithCovarianceStamped, C.robot_topic(name, C.POSE), qos(C.POSE.qos))
+                p["pose"] = fast_publisher(self, PoseWithCovarianceStamped,
+                                           C.robot_topic(name, C.POSE), C.POSE.qos)
             else:
                 self.create_subscription(
                     PoseWithCovarianceStamped, C.robot_topic(name, C.POSE),
