@@ -238,3 +238,44 @@ def test_realtime_mode_steps_at_wall_rate_and_latest_command_wins(launch, ros):
     rate = (len(clocks) - n0) / (time.monotonic() - t0)
     assert 6.0 < rate < 14.0, rate  # dt = 0.1 s at realtime_factor 1: ~10 ticks/s
     assert truth[-1] > truth[0] + 0.3  # moved east under the latest command
+
+
+def test_malformed_messages_are_dropped_and_sigterm_still_writes_the_report(launch, ros, tmp_path):
+    import json
+    import signal
+
+    from geometry_msgs.msg import TwistStamped
+
+    from msl_interfaces.msg import MissionStatus, SourceReport
+    from msl_sim import contract as C
+
+    status: list[MissionStatus] = []
+    ros.create_subscription(MissionStatus, C.MISSION_STATUS.name, status.append,
+                            _qos(C.MISSION_STATUS.qos))
+    cmd = ros.create_publisher(TwistStamped, C.robot_topic("agent_0", C.CMD_VEL),
+                               _qos(C.CMD_VEL.qos))
+    rep = ros.create_publisher(SourceReport, C.SOURCES_REPORTED.name,
+                               _qos(C.SOURCES_REPORTED.qos))
+    out = tmp_path / "run"
+    sim = launch(["msl-sim", "--ros-args", "-p", f"scenario:={DATA / 'two_rooms.yaml'}",
+                  "-p", f"output_dir:={out}", "-p", "start_timeout:=0.5",
+                  "-p", "lockstep_timeout:=0.05", "-p", "lost_after:=1000000",
+                  "-p", "status_every:=1"], name="sim")
+    assert spin_until(ros, lambda: bool(status) and status[-1].tick > 2, timeout=20)
+    bad = TwistStamped()
+    bad.twist.linear.x = float("nan")
+    nan_report = SourceReport()
+    nan_report.position.x = float("inf")
+    for _ in range(50):
+        cmd.publish(bad)
+        rep.publish(nan_report)
+    tick = status[-1].tick
+    assert spin_until(ros, lambda: status[-1].tick > tick + 10, timeout=20)
+    assert status[-1].reports_received == 0  # the non-finite reports were dropped
+    assert sim.proc.poll() is None
+    sim.proc.send_signal(signal.SIGTERM)
+    assert sim.proc.wait(timeout=20) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["termination"] == "interrupted"
+    assert report["ticks"] >= tick + 10
+    assert "dropping non-finite cmd_vel" in sim.output()

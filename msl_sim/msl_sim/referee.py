@@ -26,6 +26,7 @@ class Termination(str, Enum):
     ALL_SOURCES = "all_sources"
     COVERAGE = "coverage"
     TIMEOUT = "timeout"
+    INTERRUPTED = "interrupted"  # SIGINT/SIGTERM before the mission ended (project addition)
 
 
 @dataclass

@@ -474,7 +474,7 @@ class SimNode(Node):
         """On SIGINT/SIGTERM: write the report of the mission so far."""
         if not self.finished and self.state == MissionStatus.STATE_RUNNING:
             if self.referee.termination is None:
-                self.referee.termination = Termination.TIMEOUT
+                self.referee.termination = Termination.INTERRUPTED
             self._finish()
 
 
