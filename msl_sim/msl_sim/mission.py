@@ -67,7 +67,8 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
     perfect = args.localization == "perfect"
     if args.record:
         procs.append(ProcSpec("recorder", ["msl-bag", "record", "-o", str(out / "bag"),
-                                           "--use-sim-time"], stop_order=3))
+                                           "--use-sim-time", *args.record_args.split()],
+                              stop_order=3))
     sim_params: dict[str, object] = {
         "scenario": scenario_arg, "perfect_localization": perfect, "mode": args.mode,
         "output_dir": str(out), "use_sim_time": False,
@@ -76,6 +77,8 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
     }
     if args.seed is not None:
         sim_params["seed"] = args.seed
+    if args.max_ticks:
+        sim_params["max_ticks"] = args.max_ticks
     procs.append(ProcSpec("sim", ["msl-sim", *ros_args(sim_params)], essential=True,
                           stop_order=0))
     robots = scn.robot_names()
@@ -187,6 +190,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="controller of mdp_agent (mdp-agent when installed)")
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     ap.add_argument("--seed", type=int, default=None)
+    ap.add_argument("--max-ticks", type=int, default=0,
+                    help="end the mission after this many ticks (0: the scenario's max_time)")
+    ap.add_argument("--record-args", default="",
+                    help="extra arguments for msl-bag record, e.g. \"--compression zstd\"")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID (default: from the environment, else derived from pid)")
     ap.add_argument("--wall-limit", type=float, default=1800.0,
