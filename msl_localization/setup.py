@@ -8,6 +8,8 @@ PACKAGE = "msl_localization"
 
 # Console scripts: one line per entry point, "name = module:function".
 ENTRY_POINTS: list[str] = [
+    "msl-locbench = msl_localization.locbench:main_cli",
+    "localization-node = msl_localization.localization_node:main",
 ]
 
 setup(

@@ -45,6 +45,13 @@ Gaussians add in variance), so ``particles`` right after :meth:`update` is the
 resampled set itself; a correction without motion in between applies it
 first.
 
+Heading. Beacon readings say nothing about yaw; only motion does. From a
+global initialisation until the first odometry translation the yaw of every
+particle is redrawn uniformly after each resampling (its exact posterior
+marginal), so the zero-motion cycles of ``preprocessed_triple`` — which
+collapse the set onto very few distinct particles — cannot fix a heading the
+data never supported.
+
 Weights. All weights are handled as log-weights; a particle inside an obstacle
 or off the map gets ``-inf`` (weight zero). If every particle is invalid the
 filter re-initialises uniformly (counted in ``n_reinit``).
@@ -330,8 +337,9 @@ class ParticleFilter:
         self.rng = rng
         self._resample = get_resampler(config.resampler)
         self._bin_yaw = math.radians(config.kld_bin_yaw_deg)
+        self._alphas = config.alphas
+        self._is_kld = config.variant == "kld"
         self.particles: FloatArray = np.empty((0, 3))
-        self.weights: FloatArray = np.empty(0)
         self.last_estimate: Estimate | None = None
         self.n_updates = 0
         self.n_reinit = 0
@@ -339,6 +347,11 @@ class ParticleFilter:
         self.w_slow = 0.0
         self.w_fast = 0.0
         self._global_pending = True
+        # Yaw is not observable from beacon readings, only through motion: from
+        # a global initialisation until the first odometry translation the yaw
+        # keeps its prior (uniform) — redrawn after each resampling, so that
+        # resampling cannot pick a heading the data never supported.
+        self._yaw_unobserved = False
         # Roughening std (3,) decided at the last correction, applied with the
         # next motion (same distribution, no extra random draws).
         self._rough_sigma: FloatArray | None = None
@@ -348,6 +361,12 @@ class ParticleFilter:
     # ----------------------------------------------------------- state control
 
     @property
+    def weights(self) -> FloatArray:
+        """``(n,)`` normalised weights of ``particles`` (uniform: the set is resampled)."""
+        n = self.particles.shape[0]
+        return np.full(n, 1.0 / n) if n else np.empty(0)
+
+    @property
     def initialized(self) -> bool:
         """True once the filter holds particles."""
         return not self._global_pending
@@ -355,7 +374,6 @@ class ParticleFilter:
     def reset_global(self) -> None:
         """Forget everything: the next reading starts a global localization."""
         self.particles = np.empty((0, 3))
-        self.weights = np.empty(0)
         self.last_estimate = None
         self.w_slow = self.w_fast = 0.0
         self._rough_sigma = None
@@ -381,10 +399,10 @@ class ParticleFilter:
             p[bad] = self.rng.multivariate_normal(mean, c, size=int(bad.sum()), method="eigh")
         p[:, 2] = wrap_angle(p[:, 2])
         self.particles = np.asfortranarray(p)
-        self.weights = np.full(n, 1.0 / n)
         self.w_slow = self.w_fast = 0.0
         self._rough_sigma = None
         self._global_pending = False
+        self._yaw_unobserved = False
         self.last_estimate = estimate(self.particles)
 
     # ------------------------------------------------------------- the loop
@@ -396,6 +414,9 @@ class ParticleFilter:
         """
         if self._global_pending:
             return
+        d = np.asarray(delta, dtype=float)
+        if self._yaw_unobserved and math.hypot(d[0], d[1]) > 0.0:
+            self._yaw_unobserved = False  # from now on motion informs the heading
         self.particles = sample_motion(
             self.particles, delta, dt, self.config.motion, self.rng, self._rough_sigma
         )
@@ -445,10 +466,10 @@ class ParticleFilter:
             best = best_batch(self.log_weights(cand, reading).reshape(b, m))
             cand = cand[best * m : (best + 1) * m]
         self.particles = cand
-        self.weights = np.full(m, 1.0 / m)
         self.w_slow = self.w_fast = 0.0
         self._rough_sigma = None
         self._global_pending = False
+        self._yaw_unobserved = True
 
     def _correct(self, reading: BeaconReading) -> Estimate:
         cfg = self.config
@@ -459,30 +480,37 @@ class ParticleFilter:
             self._rough_sigma = None
         p = self.particles
         ll = self.log_weights(p, reading)
-        if not np.isfinite(ll).any():
+        top = float(np.max(ll))
+        if top == -np.inf:
             # Every particle in an obstacle or off the map: start over.
             self.n_reinit += 1
             p = self.map.sample_free_poses(cfg.running_particles, self.rng)
             ll = self.log_weights(p, reading)
-        slow, fast = cfg.alphas
+            top = float(np.max(ll))
+        slow, fast = self._alphas
         if slow > 0:
-            mx = float(np.max(ll))
-            w_avg = math.exp(mx) * float(np.mean(np.exp(ll - mx)))
+            w_avg = math.exp(top) * float(np.mean(np.exp(ll - top)))
             if self.w_slow == 0.0:
                 self.w_slow = self.w_fast = w_avg
             else:
                 self.w_slow += slow * (w_avg - self.w_slow)
                 self.w_fast += fast * (w_avg - self.w_fast)
         sel: NDArray[np.int64] | None = None  # composed indices of all passes
-        for k in range(cfg.passes):
-            w = np.exp(ll - np.max(ll))  # unnormalised is fine for the resamplers
-            if cfg.variant == "kld" and k == 0:
+        passes = cfg.passes
+        for k in range(passes):
+            ll -= top
+            w = np.exp(ll, out=ll)  # unnormalised weights; fine for the resamplers
+            if self._is_kld and k == 0:
                 idx = self._kld_indices(p, w)
             else:
                 idx = self._resample(w, self.rng, None)
             sel = idx if sel is None else sel[idx]
-            ll = ll[idx]
+            if k + 1 < passes:  # re-weigh the resampled set by the same reading
+                ll = np.log(w[idx])
+                top = float(np.max(ll))
         p = take_rows(p, sel)
+        if self._yaw_unobserved:
+            p[:, 2] = self.rng.uniform(-np.pi, np.pi, p.shape[0])
         est, spread = _summary(p)
         if slow > 0 and self.w_slow > 0:
             prob = max(0.0, 1.0 - self.w_fast / self.w_slow)
@@ -496,7 +524,6 @@ class ParticleFilter:
         kk = cfg.roughening_k
         self._rough_sigma = kk * spread * n ** (-1.0 / 3.0) if kk > 0 and n > 1 else None
         self.particles = p
-        self.weights = np.full(n, 1.0 / n)
         return est
 
     def _kld_indices(self, p: FloatArray, w: FloatArray) -> NDArray[np.int64]:

@@ -10,10 +10,10 @@ Settings (each ``--trajectories`` seeded trajectories):
 
 ``walls``
     ``walls_30x20`` (§6.3, four corner beacons, range model σ = 0.2 m,
-    5 % outliers, 2 % missed pings). Runs last ``2·T`` ticks; at tick ``T``
-    the robot is *kidnapped* (teleported at least 8 m away; odometry does not
-    see it). Accuracy metrics use ticks ``0 … T-1``; the recovery time uses
-    the rest.
+    5 % outliers, 2 % missed pings). At tick ``T`` (6 s) the robot is
+    *kidnapped* (teleported at least 8 m away; odometry does not see it) and
+    the run goes on for 8 s more. Accuracy metrics use ticks ``0 … T-1``; the
+    recovery time uses the rest.
 ``tide``
     ``tide_world`` (§5.3.3–5.3.5): TDoA beacons, a medium current (0.5 m/s)
     the odometry does not see.
@@ -75,7 +75,8 @@ class Setting:
     name: str
     scenario: str
     ticks: int  # accuracy window, ticks
-    kidnap: bool = False  # if True, the run goes on for ``ticks`` more after a teleport
+    kidnap: bool = False  # if True, the run goes on for ``recovery_ticks`` after a teleport
+    recovery_ticks: int = 80
     speed: float = 0.5  # forward command of the wander controller, m/s
     outlier_prob: float | None = None
     miss_prob: float | None = None
@@ -83,9 +84,9 @@ class Setting:
 
 def settings(quick: bool) -> list[Setting]:
     """The three settings (short runs when ``quick``)."""
-    t = 30 if quick else 100
+    t = 30 if quick else 60
     return [
-        Setting("walls", "walls_30x20", t, kidnap=True, speed=0.5),
+        Setting("walls", "walls_30x20", t, kidnap=True, recovery_ticks=40 if quick else 80),
         Setting("tide", "tide_world", t, speed=1.0),
         Setting("outliers", "walls_30x20", t, speed=0.5, outlier_prob=0.3, miss_prob=0.1),
     ]
@@ -166,7 +167,7 @@ def simulate(setting: Setting, n_traj: int, seed: int) -> Trajectories:
     rng = np.random.default_rng([seed, 0x5EED])
     sim = BatchSim(world, n_worlds=n_traj, n_robots=1, rng=np.random.default_rng([seed, 1]))
     sim.reset(_random_free_poses(world, n_traj, rng)[:, None, :])
-    total = setting.ticks * (2 if setting.kidnap else 1)
+    total = setting.ticks + (setting.recovery_ticks if setting.kidnap else 0)
     kidnap_tick = setting.ticks if setting.kidnap else None
     W = n_traj
     truth = np.zeros((W, total + 1, 3))
@@ -510,7 +511,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--settings", default="walls,tide,outliers")
     ap.add_argument("--ref-particles", type=int, default=None, help="default 100000")
-    ap.add_argument("--ref-trajectories", type=int, default=None, help="per setting (default 5)")
+    ap.add_argument("--ref-trajectories", type=int, default=None, help="per setting (default 3)")
+    ap.add_argument(
+        "--jobs", type=int, default=None, help="worker processes (default 2; 1 with --quick)"
+    )
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--out", type=Path, default=Path("locbench_out"))
     ap.add_argument("--no-plots", action="store_true")
@@ -518,8 +522,66 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+@dataclass(frozen=True)
+class Plan:
+    """What one benchmark run covers (shared by the worker processes)."""
+
+    variants: tuple[str, ...]
+    budgets: tuple[int, ...]
+    ref_n: int
+    ref_traj: int
+    seed: int
+    plot_n: int
+
+
+def run_trajectory(
+    tr: Trajectories, si: int, w: int, plan: Plan
+) -> tuple[list[dict], dict, float | None, dict[str, np.ndarray]]:
+    """Every variant and budget (and the reference, if due) on trajectory ``w``.
+
+    Returns the result rows, the error curves keyed (setting, variant, N), the
+    reference tracking RMSE (or None) and the estimates of the plotted budget.
+    Every run has its own Generator seeded from (seed, setting, w, variant, N).
+    """
+    base = base_config()
+    st = tr.setting
+    crb = crb_rms(tr, w)
+    readings = tr.readings(w)
+    rows: list[dict] = []
+    curves: dict[tuple[str, str, int], np.ndarray] = {}
+    example: dict[str, np.ndarray] = {}
+    for variant in plan.variants:
+        vi = VARIANTS.index(variant)
+        for n in plan.budgets:
+            cfg = dataclasses.replace(base, variant=variant, n_particles=n)
+            rng = np.random.default_rng([plan.seed, si, w, vi, n])
+            res = run_filter(tr, w, cfg, rng, readings)
+            rows.append(
+                {
+                    "setting": st.name,
+                    "variant": variant,
+                    "n": n,
+                    "traj": w,
+                    "kidnap": st.kidnap,
+                    "crb_rms": crb,
+                    **metrics(tr, w, res),
+                }
+            )
+            curves[(st.name, variant, n)] = np.hypot(*(res.est[:, :2] - tr.truth[w, :, :2]).T)
+            if n == plan.plot_n:
+                example[variant] = res.est
+    ref = None
+    if w < plan.ref_traj:
+        cfg = dataclasses.replace(base, variant="standard", n_particles=plan.ref_n)
+        res = run_filter(tr, w, cfg, np.random.default_rng([plan.seed, si, w, 99]), readings)
+        ref = metrics(tr, w, res)["track_rmse"]
+    return rows, curves, ref, example
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``msl-locbench``; returns the exit code."""
+    from concurrent.futures import ProcessPoolExecutor
+
     from tqdm import tqdm
 
     a = parse_args(argv)
@@ -527,65 +589,57 @@ def main(argv: Sequence[str] | None = None) -> int:
     budgets = [int(x) for x in (a.budgets or ("250,1000,4000")).split(",") if x]
     variants = [v for v in a.variants.split(",") if v]
     ref_n = a.ref_particles or (5_000 if a.quick else 100_000)
-    ref_traj = a.ref_trajectories if a.ref_trajectories is not None else (1 if a.quick else 5)
+    ref_traj = a.ref_trajectories if a.ref_trajectories is not None else (1 if a.quick else 3)
+    jobs = a.jobs if a.jobs is not None else (1 if a.quick else 2)
     sts = [s for s in settings(a.quick) if s.name in a.settings.split(",")]
     bad = [v for v in variants if v not in VARIANTS]
-    if bad or not sts or n_traj < 1 or any(b < 16 for b in budgets):
+    if bad or not sts or n_traj < 1 or jobs < 1 or any(b < 16 for b in budgets):
         print(
             f"msl-locbench: invalid input: variants {bad or 'ok'}, settings {a.settings!r}, "
-            f"trajectories {n_traj}, budgets {budgets} (each >= 16)",
+            f"trajectories {n_traj}, jobs {jobs}, budgets {budgets} (each >= 16)",
             file=sys.stderr,
         )
         return EXIT_INVALID_INPUT
     a.out.mkdir(parents=True, exist_ok=True)
-    base = base_config()
     t_start = time.perf_counter()
+    plan = Plan(
+        tuple(variants),
+        tuple(budgets),
+        ref_n,
+        min(ref_traj, n_traj),
+        a.seed,
+        1000 if 1000 in budgets else budgets[len(budgets) // 2],
+    )
+    trs = [simulate(st, n_traj, a.seed + 1000 * si) for si, st in enumerate(sts)]
+    work = [(si, w) for si in range(len(sts)) for w in range(n_traj)]
+    results: dict[tuple[int, int], tuple] = {}
+    bar = tqdm(
+        total=len(work), desc="msl-locbench", unit="traj", disable=a.no_progress, file=sys.stderr
+    )
+    if jobs == 1:
+        for si, w in work:
+            results[(si, w)] = run_trajectory(trs[si], si, w, plan)
+            bar.update(1)
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as ex:
+            futs = {ex.submit(run_trajectory, trs[si], si, w, plan): (si, w) for si, w in work}
+            for fut in _as_completed(futs):
+                results[futs[fut]] = fut.result()
+                bar.update(1)
+    bar.close()
     rows: list[dict] = []
     refs: dict[str, dict[int, float]] = {}
     curves: dict[tuple[str, str, int], list[np.ndarray]] = {}
-    examples: dict[str, tuple[Trajectories, dict[str, np.ndarray]]] = {}
-    plot_n = 1000 if 1000 in budgets else budgets[len(budgets) // 2]
-    units = sum(n_traj * len(budgets) * len(variants) + min(ref_traj, n_traj) for _ in sts)
-    bar = tqdm(total=units, desc="msl-locbench", unit="run", disable=a.no_progress, file=sys.stderr)
-    for si, st in enumerate(sts):
-        tr = simulate(st, n_traj, a.seed + 1000 * si)
-        example: dict[str, np.ndarray] = {}
-        for w in range(n_traj):
-            crb = crb_rms(tr, w)
-            readings = tr.readings(w)
-            for vi, variant in enumerate(variants):
-                for n in budgets:
-                    cfg = dataclasses.replace(base, variant=variant, n_particles=n)
-                    rng = np.random.default_rng([a.seed, si, w, vi, n])
-                    res = run_filter(tr, w, cfg, rng, readings)
-                    met = metrics(tr, w, res)
-                    rows.append(
-                        {
-                            "setting": st.name,
-                            "variant": variant,
-                            "n": n,
-                            "traj": w,
-                            "kidnap": st.kidnap,
-                            "crb_rms": crb,
-                            **met,
-                        }
-                    )
-                    err = np.hypot(*(res.est[:, :2] - tr.truth[w, :, :2]).T)
-                    curves.setdefault((st.name, variant, n), []).append(err)
-                    if w == 0 and n == plot_n:
-                        example[variant] = res.est
-                    bar.update(1)
-            if w < ref_traj:
-                cfg = dataclasses.replace(base, variant="standard", n_particles=ref_n)
-                res = run_filter(tr, w, cfg, np.random.default_rng([a.seed, si, w, 99]), readings)
-                refs.setdefault(st.name, {})[w] = metrics(tr, w, res)["track_rmse"]
-                bar.update(1)
-        examples[st.name] = (tr, example)
-    bar.close()
+    for si, w in work:  # deterministic order, whatever the completion order
+        r_rows, r_curves, ref, _ = results[(si, w)]
+        rows += r_rows
+        for k, e in r_curves.items():
+            curves.setdefault(k, []).append(e)
+        if ref is not None:
+            refs.setdefault(sts[si].name, {})[w] = ref
     summary = summarize(rows, refs)
-    fields = list(rows[0].keys())
     with open(a.out / "runs.csv", "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=fields)
+        wr = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
         wr.writeheader()
         wr.writerows(rows)
     with open(a.out / "summary.csv", "w", newline="") as fh:
@@ -595,15 +649,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     elapsed = time.perf_counter() - t_start
     md = (
         f"msl-locbench: {n_traj} trajectories per setting, budgets {budgets}, seed {a.seed}, "
-        f"{elapsed:.0f} s wall.\n\n" + markdown_table(summary, refs, ref_n)
+        f"{jobs} worker(s), {elapsed:.0f} s wall.\n\n" + markdown_table(summary, refs, ref_n)
     )
     (a.out / "summary.md").write_text(md)
     if not a.no_plots:
-        dt = examples[sts[0].name][0].dt
-        plot_errors(curves, sts, dt, plot_n, a.out / "error_over_time.png")
-        for name, (tr, ex) in examples.items():
-            if ex:
-                plot_trajectories(tr, 0, ex, plot_n, a.out / f"trajectories_{name}.png")
+        plot_errors(curves, sts, trs[0].dt, plan.plot_n, a.out / "error_over_time.png")
+        for si, tr in enumerate(trs):
+            example = results[(si, 0)][3]
+            if example:
+                plot_trajectories(
+                    tr, 0, example, plan.plot_n, a.out / f"trajectories_{tr.setting.name}.png"
+                )
     print(md)
     print(
         f"wrote {a.out}/runs.csv, summary.csv, summary.md"
@@ -612,5 +668,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def _as_completed(futs: dict) -> Any:
+    from concurrent.futures import as_completed
+
+    return as_completed(futs)
+
+
+def main_cli() -> None:
+    """Console-script wrapper: exit with :func:`main`'s code."""
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    main_cli()
