@@ -39,8 +39,9 @@ start batches over the budget (``N/4`` each, ``N/4`` running); ``kld`` uses
 
 Outputs in ``--out``: ``runs.csv`` (one row per run), ``summary.csv`` and
 ``summary.md`` (per setting, variant, N), ``error_over_time.png``,
-``trajectories_<setting>.png`` (belief vs truth in the style of
-Figs. 6.8–6.15). ``--quick`` runs a small version (< 30 s) for tests.
+``trajectories_<setting>.png`` (belief vs truth of one long run routed from
+the upper left to the lower right, in the style of Figs. 6.8–6.15).
+``--quick`` runs a small version (< 30 s) for tests.
 """
 
 from __future__ import annotations
@@ -214,6 +215,55 @@ def simulate(setting: Setting, n_traj: int, seed: int) -> Trajectories:
         outlier_prob=scn.beacons.outlier_prob,
         max_range=world.beacon_max_range,
         kidnap_tick=kidnap_tick,
+    )
+
+
+def simulate_route(
+    setting: Setting,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    max_ticks: int,
+    seed: int,
+) -> Trajectories:
+    """One trajectory routed from ``start`` to ``goal`` (Figs. 6.8–6.15: upper left to
+    lower right), driven on ground truth by the project's waypoint follower."""
+    from msl_sim.batch import BatchSim
+    from msl_sim.driver_core import FollowerConfig, GridRouter, WaypointFollower
+
+    world = load_world(setting)
+    sim = BatchSim(world, n_worlds=1, n_robots=1, rng=np.random.default_rng([seed, 2]))
+    sim.reset(np.array([[start[0], start[1], 0.0]]))
+    follower = WaypointFollower(
+        np.array([goal], dtype=float),
+        GridRouter(world.grid, world.resolution),
+        FollowerConfig(speed=setting.speed, max_yaw_rate=world.max_omega),
+    )
+    truth, delta, values = [sim.pose[0, 0].copy()], [np.zeros(3)], [sim.sense_beacons()[0, 0]]
+    for _ in range(max_ticks):
+        x, y, yaw = sim.pose[0, 0]
+        v, om = follower.command(x, y, yaw)
+        if follower.done:
+            break
+        res = sim.step(np.array([[[v, om]]]))
+        truth.append(sim.pose[0, 0].copy())
+        delta.append(res.odom_delta[0, 0])
+        values.append(sim.sense_beacons()[0, 0])
+    scn = world.scenario
+    n = len(truth)
+    return Trajectories(
+        setting=dataclasses.replace(setting, ticks=n, kidnap=False),
+        grid_map=GridMap(world.grid, world.resolution),
+        dt=world.dt,
+        truth=np.array(truth)[None],
+        odom_delta=np.array(delta)[None],
+        values=np.array(values)[None],
+        beacon_xy=np.array(world.beacon_xy),
+        model=scn.beacons.model,
+        std=scn.beacons.noise_std,
+        reference=scn.beacons.reference,
+        outlier_prob=scn.beacons.outlier_prob,
+        max_range=world.beacon_max_range,
+        kidnap_tick=None,
     )
 
 
@@ -488,7 +538,7 @@ def plot_trajectories(
         ax.set_ylim(0, m.height)
         ax.set_aspect("equal")
     axes[0][0].legend(fontsize=7, loc="upper right")
-    fig.suptitle(f"{tr.setting.name}: belief (red) vs truth (blue), trajectory {w}")
+    fig.suptitle(f"{tr.setting.name}: belief (red) vs truth (blue), start o, end ■")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -511,7 +561,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--variants", default=",".join(VARIANTS))
     ap.add_argument("--settings", default="walls,tide,outliers")
     ap.add_argument("--ref-particles", type=int, default=None, help="default 100000")
-    ap.add_argument("--ref-trajectories", type=int, default=None, help="per setting (default 3)")
+    ap.add_argument("--ref-trajectories", type=int, default=None, help="per setting (default 10)")
     ap.add_argument(
         "--jobs", type=int, default=None, help="worker processes (default 2; 1 with --quick)"
     )
@@ -531,16 +581,16 @@ class Plan:
     ref_n: int
     ref_traj: int
     seed: int
-    plot_n: int
+    plot_n: int  # budget of the plots
 
 
 def run_trajectory(
     tr: Trajectories, si: int, w: int, plan: Plan
-) -> tuple[list[dict], dict, float | None, dict[str, np.ndarray]]:
+) -> tuple[list[dict], dict, float | None]:
     """Every variant and budget (and the reference, if due) on trajectory ``w``.
 
     Returns the result rows, the error curves keyed (setting, variant, N), the
-    reference tracking RMSE (or None) and the estimates of the plotted budget.
+    reference tracking RMSE (or None).
     Every run has its own Generator seeded from (seed, setting, w, variant, N).
     """
     base = base_config()
@@ -549,7 +599,6 @@ def run_trajectory(
     readings = tr.readings(w)
     rows: list[dict] = []
     curves: dict[tuple[str, str, int], np.ndarray] = {}
-    example: dict[str, np.ndarray] = {}
     for variant in plan.variants:
         vi = VARIANTS.index(variant)
         for n in plan.budgets:
@@ -568,14 +617,12 @@ def run_trajectory(
                 }
             )
             curves[(st.name, variant, n)] = np.hypot(*(res.est[:, :2] - tr.truth[w, :, :2]).T)
-            if n == plan.plot_n:
-                example[variant] = res.est
     ref = None
     if w < plan.ref_traj:
         cfg = dataclasses.replace(base, variant="standard", n_particles=plan.ref_n)
         res = run_filter(tr, w, cfg, np.random.default_rng([plan.seed, si, w, 99]), readings)
         ref = metrics(tr, w, res)["track_rmse"]
-    return rows, curves, ref, example
+    return rows, curves, ref
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -589,7 +636,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     budgets = [int(x) for x in (a.budgets or ("250,1000,4000")).split(",") if x]
     variants = [v for v in a.variants.split(",") if v]
     ref_n = a.ref_particles or (5_000 if a.quick else 100_000)
-    ref_traj = a.ref_trajectories if a.ref_trajectories is not None else (1 if a.quick else 3)
+    ref_traj = a.ref_trajectories if a.ref_trajectories is not None else (1 if a.quick else 10)
     jobs = a.jobs if a.jobs is not None else (1 if a.quick else 2)
     sts = [s for s in settings(a.quick) if s.name in a.settings.split(",")]
     bad = [v for v in variants if v not in VARIANTS]
@@ -631,7 +678,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     refs: dict[str, dict[int, float]] = {}
     curves: dict[tuple[str, str, int], list[np.ndarray]] = {}
     for si, w in work:  # deterministic order, whatever the completion order
-        r_rows, r_curves, ref, _ = results[(si, w)]
+        r_rows, r_curves, ref = results[(si, w)]
         rows += r_rows
         for k, e in r_curves.items():
             curves.setdefault(k, []).append(e)
@@ -654,12 +701,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     (a.out / "summary.md").write_text(md)
     if not a.no_plots:
         plot_errors(curves, sts, trs[0].dt, plan.plot_n, a.out / "error_over_time.png")
-        for si, tr in enumerate(trs):
-            example = results[(si, 0)][3]
-            if example:
-                plot_trajectories(
-                    tr, 0, example, plan.plot_n, a.out / f"trajectories_{tr.setting.name}.png"
-                )
+        demo_lines = [
+            "",
+            f"Long routed runs (upper left to lower right, N = {plan.plot_n}): RMSE m per variant",
+            "",
+        ]
+        for si, st in enumerate(sts):
+            demo = simulate_route(
+                st, (2.5, 17.5), (27.5, 2.5), 150 if a.quick else 1200, a.seed + 1000 * si
+            )
+            est = {}
+            for variant in variants:
+                cfg = dataclasses.replace(base_config(), variant=variant, n_particles=plan.plot_n)
+                rng = np.random.default_rng([a.seed, si, 7, VARIANTS.index(variant)])
+                est[variant] = run_filter(demo, 0, cfg, rng).est
+            plot_trajectories(demo, 0, est, plan.plot_n, a.out / f"trajectories_{st.name}.png")
+            rm = {
+                v: float(np.sqrt(np.mean(np.sum((e[:, :2] - demo.truth[0, :, :2]) ** 2, axis=1))))
+                for v, e in est.items()
+            }
+            demo_lines.append(
+                f"- {st.name} ({demo.truth.shape[1] * demo.dt:.0f} s): "
+                + ", ".join(f"{v} {r:.2f}" for v, r in rm.items())
+            )
+        md += "\n".join(demo_lines) + "\n"
+        (a.out / "summary.md").write_text(md)
     print(md)
     print(
         f"wrote {a.out}/runs.csv, summary.csv, summary.md"
