@@ -79,6 +79,9 @@ def test_pose_converges_to_within_one_cell_of_ground_truth(launch, ros):
         assert len(matched) > 50, (r, len(matched))
         late = [s for s in matched if s >= CONVERGE_BY_S * 1e9]
         errors = [math.dist(poses[r][s], truth[r][s]) for s in late]
+        first = math.dist(poses[r][matched[0]], truth[r][matched[0]])
+        print(f"{r}: {len(matched)} poses matched, first error {first:.2f} m, "
+              f"max error after {CONVERGE_BY_S} s {max(errors):.2f} m")
         assert late and max(errors) < CELL, (
             f"{r}: max error {max(errors):.2f} m after {CONVERGE_BY_S} s" + logs)
     assert loc.proc.poll() is None, "localization node died" + logs
