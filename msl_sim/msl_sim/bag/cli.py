@@ -239,6 +239,9 @@ def main(argv: list[str] | None = None) -> int:
     except BagError as exc:
         print(f"msl-bag {args.command}: {exc}", file=sys.stderr)
         return EXIT_INVALID_INPUT
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
     return 1
 
 

@@ -31,13 +31,14 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from msl_sim import contract
 from msl_sim.bag.errors import BagError
 from msl_sim.bag.qos_yaml import QosProfileData, replay_profile
 from msl_sim.bag.reader import BagMessage, BagReader
-from msl_sim.bag.recorder_node import import_message_type
+from msl_sim.bag.recorder_node import StopFlag, import_message_type
 from msl_sim.bag.topics import absolute
 
 
@@ -123,13 +124,14 @@ class PlayerNode(Node):
 
             self.clock_pub = self.create_publisher(ClockMsg, contract.CLOCK.name,
                                                    qos(contract.CLOCK.qos))
+        self.stop: StopFlag | None = None
         self.published = 0
         self.published_by_topic: dict[str, int] = dict.fromkeys(self.publishers_, 0)
         self._last_clock_ns = -1
 
     # ------------------------------------------------------------------ helpers
     def _ok(self) -> bool:
-        return self.context.ok()
+        return self.context.ok() and not (self.stop is not None and self.stop.set)
 
     def _publish_clock(self, bag_ns: int) -> None:
         if self.clock_pub is None:
@@ -234,10 +236,13 @@ class PlayerNode(Node):
 
 def run(opts: PlayOptions, ros_args: list[str] | None = None) -> int:
     """Play until the end (or SIGINT / SIGTERM); returns the exit code."""
-    rclpy.init(args=ros_args)
+    stop = StopFlag()
+    stop.install()
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
     node: PlayerNode | None = None
     try:
         node = PlayerNode(opts)
+        node.stop = stop
         node.get_logger().info(
             f"playing {node.reader.path} ({node.reader.message_count} messages, "
             f"{len(node.publishers_)} topics) at rate {opts.rate}"

@@ -39,6 +39,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from msl_sim.bag.errors import BagError
 from msl_sim.bag.qos_yaml import QosProfileData, QosTime, request_for_offers
@@ -294,15 +295,35 @@ class RecorderNode(Node):
         )
 
 
+class StopFlag:
+    """Set by SIGINT / SIGTERM (our handlers replace rclpy's, so shutdown stays orderly)."""
+
+    def __init__(self) -> None:
+        self.set = False
+        self.signal: int | None = None
+
+    def install(self) -> None:
+        """Handle SIGINT and SIGTERM by setting the flag."""
+
+        def handler(signum: int, _frame: object) -> None:
+            self.set = True
+            self.signal = signum
+
+        signal.signal(signal.SIGINT, handler)
+        signal.signal(signal.SIGTERM, handler)
+
+
 def run(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
     """Record until SIGINT / SIGTERM / max duration; returns the exit code."""
-    rclpy.init(args=ros_args)
+    stop = StopFlag()
+    stop.install()
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
     node: RecorderNode | None = None
     try:
         node = RecorderNode(opts)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.stop_requested:
+        while rclpy.ok() and not node.stop_requested and not stop.set:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
