@@ -340,8 +340,8 @@ class BagReader:
                 reader = SeekingReader(f)
                 for _schema, ch, msg in reader.iter_messages(
                     topics=list(wanted) if wanted is not None else None,
-                    start_time=start_ns,
-                    end_time=end_ns,
+                    starting_at=start_ns,
+                    ending_before=end_ns,
                     log_time_order=True,
                 ):
                     yield BagMessage(ch.topic, msg.log_time, msg.publish_time, msg.data,
