@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import os
 import sys
@@ -183,8 +184,9 @@ def anova_posthoc(groups: dict[str, np.ndarray], alpha: float = 0.05) -> dict[st
 
     Scheffé (Scheffé 1953): pair (i, j) differs when
     ``(m_i − m_j)² / (MS_within·(1/n_i + 1/n_j)) > (k − 1)·F_{α; k−1, N−k}``. The thesis's
-    eq. 4.1 multiplies in α and n as well, which is a typo. Tukey HSD is
-    ``scipy.stats.tukey_hsd``. When every group has zero variance the ANOVA is undefined
+    eq. 4.1 multiplies in α and n as well, which is a typo. Tukey HSD (Tukey–Kramer for
+    unequal n) uses ``scipy.stats.studentized_range`` and decides as
+    ``scipy.stats.tukey_hsd`` does. When every group has zero variance the ANOVA is undefined
     (the thesis prints "-----"); then any two different means count as different.
     """
     from scipy import stats
@@ -216,21 +218,38 @@ def anova_posthoc(groups: dict[str, np.ndarray], alpha: float = 0.05) -> dict[st
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         p = float(stats.f_oneway(*data).pvalue)
-        fcrit = float(stats.f.ppf(1 - alpha, k - 1, dfw))
-        try:
-            tk = stats.tukey_hsd(*data).pvalue
-        except (ValueError, ZeroDivisionError):
-            tk = np.full((k, k), np.nan)
+    fcrit = _f_crit(alpha, k - 1, dfw)
+    qcrit = _q_crit(alpha, k, dfw)
     for i in range(k):
         for j in range(k):
             if i == j or not means[j] > means[i]:
                 continue
-            stat = (means[i] - means[j]) ** 2 / (msw * (1 / ns[i] + 1 / ns[j]))
+            diff = means[j] - means[i]
+            stat = diff**2 / (msw * (1 / ns[i] + 1 / ns[j]))
             if stat > (k - 1) * fcrit:
                 scheffe[names[i]].append(names[j])
-            if np.isfinite(tk[i, j]) and tk[i, j] < alpha:
+            # Tukey-Kramer: q = diff / sqrt(MS_within/2·(1/n_i + 1/n_j)) against the
+            # studentized range, the decision scipy.stats.tukey_hsd makes (p < α <=> q > q_α)
+            q = diff / np.sqrt(msw / 2 * (1 / ns[i] + 1 / ns[j]))
+            if q > qcrit:
                 tukey[names[i]].append(names[j])
     return {"p": p, "scheffe": scheffe, "tukey": tukey}
+
+
+@functools.lru_cache(maxsize=64)
+def _f_crit(alpha: float, dfn: float, dfd: float) -> float:
+    from scipy import stats
+
+    return float(stats.f.ppf(1 - alpha, dfn, dfd))
+
+
+@functools.lru_cache(maxsize=64)
+def _q_crit(alpha: float, k: int, df: float) -> float:
+    """Upper α point of the studentized range for k groups and df degrees of freedom
+    (cached: the root finding in ``scipy.stats.studentized_range.ppf`` takes seconds)."""
+    from scipy import stats
+
+    return float(stats.studentized_range.ppf(1 - alpha, k, df))
 
 
 def compare_hyb_de(

@@ -153,11 +153,11 @@ class GA(Algorithm):
         self.info["polygamy_generations"] = 0
         while True:
             poly = bool(self.polygamy(gen, stall))
-            self.info["polygamy_generations"] += int(poly)
             x, f = yield from ga_generation(
                 x, f, p.lower, p.upper, self.rng, self.ops, poly, gen
             )
             gen += 1
+            self.info["polygamy_generations"] += int(poly)
             new_best = float(np.min(f))
             if best - new_best > self.stall_tol * max(1.0, abs(best)):
                 stall = 0
