@@ -233,9 +233,11 @@ def simulate_route(
     world = load_world(setting)
     sim = BatchSim(world, n_worlds=1, n_robots=1, rng=np.random.default_rng([seed, 2]))
     sim.reset(np.array([[start[0], start[1], 0.0]]))
+    # the grid route itself as waypoints (cell centres), followed leg by leg
+    route = GridRouter(world.grid, world.resolution).route(np.array(start), np.array(goal))
     follower = WaypointFollower(
-        np.array([goal], dtype=float),
-        GridRouter(world.grid, world.resolution),
+        np.asarray(route, dtype=float),
+        None,
         FollowerConfig(speed=setting.speed, max_yaw_rate=world.max_omega),
     )
     truth, delta, values = [sim.pose[0, 0].copy()], [np.zeros(3)], [sim.sense_beacons()[0, 0]]
@@ -353,6 +355,7 @@ def metrics(tr: Trajectories, w: int, res: RunResult) -> dict[str, float]:
         "rmse": float(np.sqrt(np.mean(win**2))),
         "track_rmse": float(np.sqrt(np.mean(win[track0:] ** 2))),
         "max_error": float(win.max()),
+        "initial_error": float(win[0]),  # belief after the first reading (global init)
         "final_error": float(win[-1]),
         "conv_time_s": first_time_staying_below(win, m.resolution, tr.dt),
         "belief_in_wall": float(np.mean(~est_free & true_free)),  # Fig. 6.16a "true negatives"
@@ -404,6 +407,7 @@ def summarize(rows: list[dict], refs: dict[str, dict[int, float]]) -> list[dict]
                 "track_rmse_m": float(np.mean([r["track_rmse"] for r in rs])),
                 "track_rmse_median_m": float(np.median([r["track_rmse"] for r in rs])),
                 "max_error_m": float(np.max([r["max_error"] for r in rs])),
+                "initial_error_median_m": float(np.median([r["initial_error"] for r in rs])),
                 "converged_frac": float(np.mean(np.isfinite(conv))),
                 "conv_time_median_s": _nanmedian(conv),
                 "belief_in_wall": float(np.mean([r["belief_in_wall"] for r in rs])),
@@ -448,15 +452,16 @@ def markdown_table(summary: list[dict], refs: dict[str, dict[int, float]], ref_n
             f"CRB of one reading (RMS over the runs): {rows[0]['crb_rms_m']:.3f} m; "
             f"standard filter with {ref_n:,} particles, tracking RMSE: {ref_txt}.",
             "",
-            "| variant | N | RMSE m | track RMSE m (median) | max err m | converged | "
+            "| variant | N | RMSE m | track RMSE m (median) | err@0 m | max err m | converged | "
             "t_conv s | in wall % | same cell % | recovered | t_rec s | ×CRB | ×ref | "
             "update ms |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
         for r in rows:
             lines.append(
                 f"| {r['variant']} | {r['n']} | {_fmt(r['rmse_m'])} | "
                 f"{_fmt(r['track_rmse_m'])} ({_fmt(r['track_rmse_median_m'])}) | "
+                f"{_fmt(r['initial_error_median_m'])} | "
                 f"{_fmt(r['max_error_m'], 1)} | {_fmt(100 * r['converged_frac'], 0)} % | "
                 f"{_fmt(r['conv_time_median_s'], 1)} | {_fmt(100 * r['belief_in_wall'], 1)} | "
                 f"{_fmt(100 * r['same_cell'], 0)} | "
