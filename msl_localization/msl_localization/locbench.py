@@ -638,7 +638,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     a = parse_args(argv)
     n_traj = a.trajectories or (2 if a.quick else 50)
-    budgets = [int(x) for x in (a.budgets or ("250,1000,4000")).split(",") if x]
+    try:
+        budgets = [int(x) for x in (a.budgets or "250,1000,4000").split(",") if x]
+    except ValueError:
+        print(f"msl-locbench: invalid input: budgets {a.budgets!r}", file=sys.stderr)
+        return EXIT_INVALID_INPUT
     variants = [v for v in a.variants.split(",") if v]
     ref_n = a.ref_particles or (5_000 if a.quick else 100_000)
     ref_traj = a.ref_trajectories if a.ref_trajectories is not None else (1 if a.quick else 10)

@@ -83,3 +83,4 @@ def test_quick_benchmark_writes_every_output(tmp_path: Path) -> None:
 def test_bad_arguments_exit_with_code_2(tmp_path: Path) -> None:
     assert lb.main(["--quick", "--variants", "amcl", "--out", str(tmp_path)]) == 2
     assert lb.main(["--quick", "--budgets", "4", "--out", str(tmp_path)]) == 2
+    assert lb.main(["--quick", "--budgets", "many", "--out", str(tmp_path)]) == 2
