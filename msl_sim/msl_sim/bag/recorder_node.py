@@ -255,14 +255,16 @@ class RecorderNode(Node):
 
     # ----------------------------------------------------------------- messages
     def _make_callback(self, rec: _Recorded) -> Any:
-        writer, clock, cid = self.writer, self._clock, rec.channel_id
+        writer, cid = self.writer, rec.channel_id
+        # The node clock's handle (ROS time: sim time under use_sim_time); reading it
+        # directly avoids building an rclpy Time per message.
+        get_now = self._clock.handle.get_now
 
         def on_message(data: bytes, info: dict[str, Any]) -> None:
             sub = rec.sub
             n = 0
             while True:
-                src = info.get("source_timestamp") or None
-                writer.write(cid, data, clock.now().nanoseconds, src,
+                writer.write(cid, data, get_now().nanoseconds, info.get("source_timestamp") or None,
                              info.get("publication_sequence_number") or 0)
                 n += 1
                 # Drain what is already queued (cheaper than one executor wake-up each).
