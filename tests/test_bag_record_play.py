@@ -200,3 +200,82 @@ def test_play_publishes_bag_time_on_clock_at_the_requested_rate(launch, ros, tmp
     assert clocks == sorted(clocks)
     assert clocks[0] >= t0 + 500_000_000 and clocks[-1] <= t0 + 2_000_000_000
     assert len(clocks) >= 20  # 50 Hz over ~0.75 s, plus one per message
+
+
+def _wait(predicate, timeout: float, node=None) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        if node is not None:
+            spin_until(node, lambda: False, timeout=0.02)
+        else:
+            time.sleep(0.02)
+    return predicate()
+
+
+def test_use_sim_time_log_times_are_the_clock_not_the_wall(launch, ros, tmp_path):
+    from rclpy.qos import QoSProfile
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    from msl_sim.bag.reader import BagReader
+
+    bag = tmp_path / "bag"
+    clock = ros.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+    chatter = ros.create_publisher(String, "/chatter", QoSProfile(depth=100))
+    sim0 = 1000 * 1_000_000_000
+
+    def tick(k: int) -> None:
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(sim0 + k * 10_000_000, 1_000_000_000)
+        clock.publish(msg)
+
+    rec = launch(["msl-bag", "record", "-o", str(bag), "-e", "^/chatter$", "--use-sim-time"],
+                 name="record")
+    k = 0
+    while chatter.get_subscription_count() == 0 or clock.get_subscription_count() == 0:
+        assert k < 1500, rec.output()[-2000:]
+        tick(k)
+        k += 1
+        time.sleep(0.01)
+    for i in range(50):
+        tick(k)
+        chatter.publish(String(data=str(i)))
+        k += 1
+        time.sleep(0.01)
+    time.sleep(0.5)
+    assert rec.stop() == 0, rec.output()[-2000:]
+    r = BagReader(bag)
+    assert [t.name for t in r.topics] == ["/chatter"] and r.message_count == 50
+    times = [m.log_time_ns for m in r.messages()]
+    assert sim0 <= times[0] and times[-1] <= sim0 + k * 10_000_000
+    assert times == sorted(times)
+
+
+@pytest.mark.slow
+def test_recorder_resubscribes_when_an_incompatible_publisher_appears(launch, ros, tmp_path):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    from msl_sim.bag.reader import BagReader
+
+    bag = tmp_path / "bag"
+    latched = ros.create_publisher(String, "/status", QoSProfile(
+        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    latched.publish(String(data="latched"))
+    rec = launch(["msl-bag", "record", "-o", str(bag), "-e", "^/status$"], name="record")
+    assert _wait(lambda: "subscribed to /status" in rec.output(), 30), rec.output()
+    assert "reliable/transient_local" in rec.output()
+    # A best-effort publisher cannot match the reliable subscription until it is recreated.
+    fast = ros.create_publisher(String, "/status", QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    assert _wait(lambda: fast.get_subscription_count() > 0, 15), rec.output()[-2000:]
+    assert "re-subscribing best_effort/volatile" in rec.output()
+    time.sleep(0.3)
+    for i in range(20):
+        fast.publish(String(data=f"fast {i}"))
+        time.sleep(0.01)
+    time.sleep(0.5)
+    assert rec.stop() == 0, rec.output()[-2000:]
+    assert BagReader(bag).topic("/status").message_count == 21

@@ -10,7 +10,9 @@
   it, so a latched ``/map`` published before the recorder started is
   captured). If a publisher appears later whose offer is incompatible with
   the subscription (best effort, or volatile against a transient-local
-  request), the subscription is recreated with the weaker request.
+  request), the subscription is recreated (checked about once a second)
+  with the weaker request and volatile, so latched history is not recorded
+  twice; messages in flight during the switch may be lost.
 * Log time = the node clock when the message is taken (sim time under
   ``--use-sim-time``); publish time = the DDS source timestamp from the
   rclpy ``MessageInfo`` (the publisher's wall clock, as rosbag2), falling
@@ -243,14 +245,16 @@ class RecorderNode(Node):
         reliable, transient = request_for_offers([profile_data(i.qos_profile) for i in infos])
         if not ((rec.reliable and not reliable) or (rec.transient and not transient)):
             return
+        # The new subscription is volatile even if every publisher is still transient
+        # local: a new transient-local subscription would receive the latched history
+        # again (duplicates in the bag).
+        rec.reliable = rec.reliable and reliable
+        rec.transient = False
         self.get_logger().warning(
             f"{rec.name}: a publisher offers weaker QoS; re-subscribing "
-            f"{'reliable' if reliable else 'best_effort'}/"
-            f"{'transient_local' if transient else 'volatile'}"
+            f"{'reliable' if rec.reliable else 'best_effort'}/volatile"
         )
         self.destroy_subscription(rec.sub)
-        rec.reliable = rec.reliable and reliable
-        rec.transient = rec.transient and transient
         self._create_sub(rec)
 
     # ----------------------------------------------------------------- messages
