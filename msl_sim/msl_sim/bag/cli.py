@@ -56,7 +56,10 @@ def _fmt_size(n: int) -> str:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``msl-bag``."""
-    p = argparse.ArgumentParser(prog="msl-bag", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(
+        prog="msl-bag",
+        description="Record, play, inspect and recover rosbag2-compatible MCAP bags.",
+        epilog="Exit codes: 0 success, 2 invalid input, 1 other failures.")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("record", help="record topics to an MCAP bag")
@@ -64,7 +67,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("-a", "--all", action="store_true", dest="all_topics",
                    help="record all topics (the default when no topic or regex is given)")
     r.add_argument("-e", "--regex", help="record topics whose name contains a match")
-    r.add_argument("-x", "--exclude", "--exclude-regex", dest="exclude",
+    r.add_argument("-x", "--exclude", "--exclude-regex", dest="exclude", metavar="REGEX",
                    help="do not record topics whose name contains a match")
     r.add_argument("--include-hidden-topics", action="store_true", dest="include_hidden",
                    help="also record hidden topics (a name token starting with '_')")

@@ -73,6 +73,8 @@ class RecordOptions:
         """Raise :class:`BagError` naming the first bad option."""
         if self.max_duration_s is not None and not self.max_duration_s > 0:
             raise BagError("max_duration: must be > 0 seconds")
+        if not self.flush_period_s > 0:
+            raise BagError("flush_period: must be > 0 seconds")
         if not self.discovery_period_s > 0:
             raise BagError("discovery_period: must be > 0 seconds")
         if self.qos_depth < 1:
