@@ -133,6 +133,7 @@ def test_replay_has_the_recorded_topics_types_and_counts_and_keeps_map_latched(
     assert player.stop() == 0
 
 
+@pytest.mark.slow
 def test_sigkilled_recorder_is_recovered_by_reindex_losing_at_most_the_last_second(
         launch, tmp_path, ros_env):
     from nav_msgs.msg import Odometry
