@@ -465,6 +465,7 @@ class PreparedReading(NamedTuple):
     gain: NDArray[np.float32]  # (K, 1) (1-eps)/(std·sqrt(2π))
     neg_half_inv_var: FloatArray  # (K, 1) -0.5/std²
     linear: bool  # the float32 linear-domain path is safe
+    f32: tuple[NDArray[np.float32], ...]  # bx, by, z, neg_half_inv_var as float32
 
 
 def prepare_reading(
@@ -492,6 +493,15 @@ def prepare_reading(
         neg_half_inv_var=-0.5 / (s * s),
         # every factor >= eps/width > 0: a product of <= 30 cannot underflow float32
         linear=eps / width >= 1e-6 and idx.size <= 30,
+        f32=tuple(
+            a.astype(np.float32)
+            for a in (
+                reading.beacon_xy[idx, 0][:, None],
+                reading.beacon_xy[idx, 1][:, None],
+                reading.values[idx][:, None],
+                -0.5 / (s * s),
+            )
+        ),
     )
 
 
@@ -518,30 +528,44 @@ def log_likelihood(
     contiguous columns (Fortran order) are fastest.
     """
     pr = prepared if prepared is not None else prepare_reading(reading, model, default_range)
+    if pr.linear:
+        # float32 throughout: exp, sqrt and log are SIMD-vectorised there (2-4x
+        # faster than float64); distances of tens of metres keep ~1e-5 m, far
+        # below the model's noise. Linear domain: one log per particle.
+        f32 = np.float32
+        bx, by, z, nhiv = pr.f32
+        x = xy[:, 0].astype(f32)
+        y = xy[:, 1].astype(f32)
+        d = x - bx  # (K, N)
+        dy = y - by
+        d *= d
+        dy *= dy
+        d += dy
+        np.sqrt(d, out=d)
+        if pr.ref is not None:
+            rx = x - f32(pr.ref[0])
+            ry = y - f32(pr.ref[1])
+            rx *= rx
+            ry *= ry
+            rx += ry
+            d -= np.sqrt(rx, out=rx)
+        np.subtract(z, d, out=d)
+        d *= d
+        d *= nhiv
+        g = np.exp(d, out=d)
+        g *= pr.gain
+        g += f32(pr.eps / pr.width)
+        return np.log(np.prod(g, axis=0)).astype(np.float64)
     x = xy[:, 0]
     y = xy[:, 1]
     dx = x - pr.bx  # (K, N)
     dy = y - pr.by
-    dx *= dx
-    dy *= dy
-    dx += dy
-    d = np.sqrt(dx, out=dx)
+    d = np.sqrt(dx * dx + dy * dy)
     if pr.ref is not None:
         rx = x - pr.ref[0]
         ry = y - pr.ref[1]
         d -= np.sqrt(rx * rx + ry * ry)
-    res = np.subtract(pr.z, d, out=d)
-    if not pr.linear:
-        return mixture_logpdf(res, pr.std, pr.eps, pr.width).sum(axis=0)
-    # Linear domain in float32: exp and log are SIMD-vectorised there (2-4x
-    # faster than float64) and the relative error ~1e-7 is far below the
-    # model's own; one log per particle instead of one per value.
-    res *= res
-    res *= pr.neg_half_inv_var
-    g = np.exp(res.astype(np.float32))
-    g *= pr.gain
-    g += np.float32(pr.eps / pr.width)
-    return np.log(np.prod(g, axis=0)).astype(np.float64)
+    return mixture_logpdf(pr.z - d, pr.std, pr.eps, pr.width).sum(axis=0)
 
 
 # ------------------------------------------------------------ Cramér–Rao bound

@@ -51,8 +51,8 @@ def indices_from_positions(cumsum: NDArray[np.float64], positions: ArrayLike) ->
     selecting a trailing zero-weight particle.
     """
     p = np.asarray(positions, dtype=float) * cumsum[-1]
-    idx = np.searchsorted(cumsum, p, side="right")
-    return np.minimum(idx, cumsum.size - 1).astype(np.int64)
+    idx = np.searchsorted(cumsum, p, side="right").astype(np.int64, copy=False)
+    return np.minimum(idx, cumsum.size - 1, out=idx)
 
 
 def sorted_uniforms(rng: np.random.Generator, n: int) -> NDArray[np.float64]:
