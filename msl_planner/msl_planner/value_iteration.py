@@ -15,10 +15,11 @@ Barto eq. 4.10; Russell & Norvig §17.2).
 Three solvers give identical sweeps (a test checks it):
 
 * :func:`value_iteration`: whole-array numpy. One sweep gathers the successor
-  values of every state for every outcome direction into a (D+1, S) matrix
-  (the last row is ones), multiplies it by the (A, D+1) matrix
-  ``[γ·weights | R(a)]`` and takes the max over actions. No Python loop over
-  cells.
+  values of every state for every outcome direction into a (D, S) matrix and
+  combines them with the slip structure (intended move + two neighbouring
+  directions) under a running max over actions (see :class:`_SweepKernel`;
+  a general weight matrix uses ``[γ·weights | R(a)] @ [gathered; 1]``). No
+  Python loop over cells.
 * :func:`value_iteration_sparse`: the (A·S, S) ``scipy.sparse`` transition
   matrix times V.
 * :func:`value_iteration_naive`: a per-cell Python loop, the baseline of the
@@ -41,7 +42,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from msl_planner.errors import MdpConfigError, UnreachableGoalError
-from msl_planner.mdp import GridMDP
+from msl_planner.mdp import GridMDP, slip_weights
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,7 +216,7 @@ def _finish(
     policy = np.full(mdp.n_states, -1, dtype=np.int64)
     if c.active.size:
         q = _q_compact(mdp, c, v.astype(np.float64))
-        policy[c.active] = np.argmax(q, axis=0)
+        policy[c.active] = _argmax_ties_low(q)
     if start is not None:
         goal_reachable = reach.goals_reachable_from(mdp, int(start))
     else:
@@ -231,6 +232,15 @@ def _finish(
         solve_time_s=t_solve,
         total_time_s=time.perf_counter() - t_total0,
     )
+
+
+def _argmax_ties_low(q: np.ndarray, rel: float = 1e-12) -> np.ndarray:
+    """(S,) argmax over axis 0 of (A, S) Q-values, taking the lowest action among those
+    within rounding (``rel`` × magnitude) of the best, so that solvers whose values
+    differ by rounding pick the same action."""
+    best = q.max(axis=0)
+    slack = rel * np.maximum(1.0, np.abs(np.where(np.isfinite(best), best, 0.0)))
+    return np.argmax(q >= best - slack, axis=0).astype(np.int64)
 
 
 def _backup_matrix(mdp: GridMDP, dtype: type) -> np.ndarray:
@@ -252,6 +262,75 @@ def _check_start(mdp: GridMDP, start: int | None) -> None:
         raise MdpConfigError("start", f"state {start} outside [0, {mdp.n_states})")
 
 
+class _SweepKernel:
+    """One Jacobi sweep over the updated states with whole-array operations.
+
+    The successor values of every updated state are gathered for every outcome
+    direction into ``g`` (D, na). For the slip model of :func:`grid_mdp`
+    (intended move p, each neighbouring direction q = (1 − p)/2) the kernel
+    uses the structure instead of a dense (A, D) product:
+
+        Q(s, a) = γ p [g_a + (q/p)(g_{a−1} + g_{a+1})] + R(a)
+
+    with a running maximum over the actions (actions grouped by equal R(a), so
+    R is added once per group), never storing Q. Other weight matrices fall
+    back to ``[γ·weights | R] @ [g; 1]`` and a max over actions. No Python loop
+    over cells: the loops run over ≤ 8 actions.
+    """
+
+    def __init__(self, mdp: GridMDP, succ: np.ndarray, dtype: type) -> None:
+        self.succ = succ
+        d_count, na = succ.shape
+        self.d_count = d_count
+        p = mdp.p_intended
+        self.structured = p > 0.0 and np.allclose(
+            mdp.weights, slip_weights(d_count, p), rtol=0.0, atol=1e-15
+        )
+        if self.structured:
+            self.g = np.empty((d_count, na), dtype=dtype)
+            self.tmp = np.empty(na, dtype=dtype)
+            self.best = np.empty(na, dtype=dtype)
+            self.k = 0.5 * (1.0 - p) / p
+            self.scale = mdp.gamma * p
+            rewards = mdp.action_reward
+            self.groups = [
+                (float(rho), np.flatnonzero(rewards == rho).tolist()) for rho in np.unique(rewards)
+            ]
+        else:
+            self.bmat = _backup_matrix(mdp, dtype)
+            self.g = np.ones((d_count + 1, na), dtype=dtype)
+            self.q = np.empty((self.bmat.shape[0], na), dtype=dtype)
+
+    def __call__(self, v: np.ndarray, out: np.ndarray) -> None:
+        """Write the backed-up values of the updated states into ``out`` (na,)."""
+        g, d_count = self.g, self.d_count
+        np.take(v, self.succ, out=g[:d_count], mode="clip")  # indices are in range
+        if not self.structured:
+            np.matmul(self.bmat, g, out=self.q)
+            np.max(self.q, axis=0, out=out)
+            return
+        tmp, best, k = self.tmp, self.best, self.k
+        for gi, (rho, actions) in enumerate(self.groups):
+            for j, a in enumerate(actions):
+                if k > 0.0:
+                    np.add(g[(a + 1) % d_count], g[(a - 1) % d_count], out=tmp)
+                    np.multiply(tmp, k, out=tmp)
+                    np.add(tmp, g[a], out=tmp)
+                    src = tmp
+                else:
+                    src = g[a]
+                if j == 0:
+                    np.copyto(best, src)
+                else:
+                    np.maximum(best, src, out=best)
+            np.multiply(best, self.scale, out=best)
+            np.add(best, rho, out=best)
+            if gi == 0:
+                np.copyto(out, best)
+            else:
+                np.maximum(out, best, out=out)
+
+
 def value_iteration(
     mdp: GridMDP,
     *,
@@ -269,7 +348,8 @@ def value_iteration(
         max_sweeps: give up after this many sweeps (``converged`` is then False).
         start: optional start state; ``goal_reachable`` is then relative to it.
         init: optional (S,) initial values (non-finite entries start at 0).
-        dtype: float type of the sweeps (float64, or float32 for speed).
+        dtype: float type of the sweeps (float64, or float32 for speed; with float32
+            keep ``tol`` well above the rounding of the values, e.g. 1e-3).
 
     Returns:
         :class:`ViResult` with values, greedy policy, sweeps and residual.
@@ -285,19 +365,14 @@ def value_iteration(
     na = c.active.size
     v = _init_values(mdp, c, init, dtype)
     v_next = v.copy()
-    d_count = c.succ.shape[0]
-    bmat = _backup_matrix(mdp, dtype)
-    gathered = np.ones((d_count + 1, na), dtype=dtype)
-    q = np.empty((bmat.shape[0], na), dtype=dtype)
+    kernel = _SweepKernel(mdp, c.succ, dtype)
     diff = np.empty(na, dtype=dtype)
     sweeps, residual = 0, 0.0
     t1 = time.perf_counter()
     if na:
         residual = np.inf
         while sweeps < max_sweeps and residual > tol:
-            np.take(v, c.succ, out=gathered[:d_count], mode="clip")  # indices are in range
-            np.matmul(bmat, gathered, out=q)
-            np.max(q, axis=0, out=v_next[:na])
+            kernel(v, v_next[:na])
             np.subtract(v_next[:na], v[:na], out=diff)
             np.abs(diff, out=diff)
             residual = float(diff.max())
@@ -430,7 +505,7 @@ def extract_policy(mdp: GridMDP, values: np.ndarray) -> np.ndarray:
     q = q_values(mdp, values)
     finite = np.isfinite(q)
     q = np.where(finite, q, -np.inf)
-    policy = np.argmax(q, axis=0).astype(np.int64)
+    policy = _argmax_ties_low(q)
     policy[mdp.terminal | ~finite.any(axis=0)] = -1
     return policy
 

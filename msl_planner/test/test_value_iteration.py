@@ -264,3 +264,20 @@ def test_init_near_the_solution_converges_to_the_same_values() -> None:
     b = value_iteration(mdp, tol=1e-12, init=a.values + 3.0)
     np.testing.assert_allclose(a.values, b.values, atol=1e-8)
     assert math.isfinite(b.residual)
+
+
+def test_general_weight_matrix_uses_the_dense_path_and_matches_the_naive_loop() -> None:
+    import dataclasses
+
+    rng = np.random.default_rng(4)
+    occ = rng.random((9, 9)) < 0.2
+    occ[4, 4] = False
+    base = grid_mdp(occ, [(4, 4)], connectivity=8, p_intended=0.8)
+    w = rng.random((8, 8))
+    w /= w.sum(axis=1, keepdims=True)  # every direction possible: not the slip structure
+    mdp = dataclasses.replace(base, weights=w)
+    a = value_iteration(mdp, tol=1e-10)
+    c = value_iteration_naive(mdp, tol=1e-10)
+    assert a.sweeps == c.sweeps and a.converged
+    finite = np.isfinite(a.values)
+    np.testing.assert_allclose(a.values[finite], c.values[finite], atol=1e-9)
