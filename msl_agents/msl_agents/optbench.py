@@ -90,11 +90,19 @@ class _Counted:
 
     def __call__(self, x: np.ndarray) -> Any:
         x = np.asarray(x, dtype=float)
-        single = x.ndim == 1
-        pts = x[None, :] if single else x.T  # DE vectorised: x is (d, S)
         room = self.budget - self.used
         if room <= 0:
             raise _BudgetExhausted
+        if x.ndim == 1:  # one point (dual annealing, DE's polish): the cheap scalar path
+            v = float(self.func(x))
+            if v != v:
+                v = np.inf
+            self.used += 1
+            self.chunks.append(np.array([v]))
+            if v < self.best_f:
+                self.best_f, self.best_x = v, x.copy()
+            return v
+        pts = x.T  # DE vectorised: x is (d, S)
         cut = pts.shape[0] > room
         if cut:
             pts = pts[:room]
@@ -107,7 +115,7 @@ class _Counted:
             self.best_f, self.best_x = float(f[i]), pts[i].copy()
         if cut:
             raise _BudgetExhausted
-        return float(f[0]) if single else f
+        return f
 
 
 def _run_scipy(name: str, bf: BenchFunction, budget: int, rng: np.random.Generator) -> dict:
@@ -357,26 +365,31 @@ def _fmt(v: float) -> str:
     return f"{v:.4e}"
 
 
-def _group(rows: list[dict], key: str, alg: str, field: str) -> np.ndarray:
-    return np.array(
-        [r[field] for r in rows if r["function"] == key and r["algorithm"] == alg], dtype=float
-    )
+class _Rows:
+    """Runs indexed by (function, algorithm)."""
 
+    def __init__(self, rows: list[dict]) -> None:
+        self.by: dict[tuple[str, str], list[dict]] = {}
+        for r in rows:
+            self.by.setdefault((r["function"], r["algorithm"]), []).append(r)
 
-def _evals_for_anova(rows: list[dict], key: str, alg: str, budget: int) -> np.ndarray:
-    """Evaluations until f* was reached; the budget for runs that never reached it."""
-    return np.array(
-        [
-            r["evals_to_target"] if r["evals_to_target"] != "" else budget
-            for r in rows
-            if r["function"] == key and r["algorithm"] == alg
-        ],
-        dtype=float,
-    )
+    def get(self, key: str, alg: str, field: str) -> np.ndarray:
+        return np.array([r[field] for r in self.by.get((key, alg), [])], dtype=float)
+
+    def evals(self, key: str, alg: str, budget: int) -> np.ndarray:
+        """Evaluations until f* was reached; the budget for runs that never reached it."""
+        return np.array(
+            [
+                r["evals_to_target"] if r["evals_to_target"] != "" else budget
+                for r in self.by.get((key, alg), [])
+            ],
+            dtype=float,
+        )
 
 
 def summarize(rows: list[dict], cfg: BenchConfig) -> dict[str, Any]:
     """Per-function statistics, success counts, HYB vs DE, ANOVA results."""
+    ix = _Rows(rows)
     per_fn: dict[str, Any] = {}
     solved = {a: 0 for a in cfg.algorithms}
     runs_ok = {a: 0 for a in cfg.algorithms}
@@ -387,13 +400,13 @@ def summarize(rows: list[dict], cfg: BenchConfig) -> dict[str, Any]:
         tol = bf.tolerance
         entry: dict[str, Any] = {"f_opt": bf.f_opt, "thesis_hyb": bf.thesis_hyb, "tol": tol}
         for a in cfg.algorithms:
-            best = _group(rows, key, a, "best_f")
-            err = np.abs(_group(rows, key, a, "error"))
+            best = ix.get(key, a, "best_f")
+            err = np.abs(ix.get(key, a, "error"))
             ok = int((err <= tol).sum())
             med_ok = bool(np.median(err) <= tol)
             solved[a] += int(med_ok)
             runs_ok[a] += ok
-            ev = _evals_for_anova(rows, key, a, cfg.budget)
+            ev = ix.evals(key, a, cfg.budget)
             entry[a] = {
                 "mean": float(best.mean()),
                 "median": float(np.median(best)),
@@ -401,20 +414,20 @@ def summarize(rows: list[dict], cfg: BenchConfig) -> dict[str, Any]:
                 "reached": ok,
                 "median_reaches": med_ok,
                 "mean_evals": float(ev.mean()),
-                "mean_wall_s": float(_group(rows, key, a, "wall_s").mean()),
+                "mean_wall_s": float(ix.get(key, a, "wall_s").mean()),
             }
         entry["anova_best"] = anova_posthoc(
-            {a: _group(rows, key, a, "best_f") for a in cfg.algorithms}
+            {a: ix.get(key, a, "best_f") for a in cfg.algorithms}
         )
         entry["anova_evals"] = anova_posthoc(
-            {a: _evals_for_anova(rows, key, a, cfg.budget) for a in cfg.algorithms}
+            {a: ix.evals(key, a, cfg.budget) for a in cfg.algorithms}
         )
         if "HYB" in cfg.algorithms and "DE" in cfg.algorithms:
             res = compare_hyb_de(
-                _group(rows, key, "HYB", "error"),
-                _group(rows, key, "DE", "error"),
-                _group(rows, key, "HYB", "best_f"),
-                _group(rows, key, "DE", "best_f"),
+                ix.get(key, "HYB", "error"),
+                ix.get(key, "DE", "error"),
+                ix.get(key, "HYB", "best_f"),
+                ix.get(key, "DE", "best_f"),
                 tol,
             )
             versus[res] += 1
@@ -559,34 +572,60 @@ def write_csv(rows: list[dict], path: Path) -> None:
         w.writerows(rows)
 
 
-def write_plots(rows: list[dict], summary: dict, cfg: BenchConfig, out: Path) -> None:
-    """Box plots per function (|f − f*| and evaluations) and the Fig. 4.2 histogram."""
+def _plot_function(args: tuple[str, list[str], list[np.ndarray], list[np.ndarray], Path]) -> None:
+    """One box-plot PNG: |f − f*| and evaluations to f* per algorithm (a pool task)."""
+    key, algs, errs, evals, path = args
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    bf = get_function(key)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6))
+    a1.boxplot([np.maximum(e, 1e-16) for e in errs], tick_labels=algs)
+    a1.set_yscale("log")
+    a1.axhline(bf.tolerance, color="tab:red", lw=0.8, ls="--", label="tolerance")
+    a1.set_ylabel("|f − f*| (floored at 1e-16)")
+    a1.set_title(f"{key} {bf.name}: best value")
+    a1.legend(loc="upper right", fontsize=7)
+    a2.boxplot(evals, tick_labels=algs)
+    a2.set_ylabel("evaluations until f*")
+    a2.set_title(f"{key}: evaluations (budget when not reached)")
+    for ax in (a1, a2):
+        ax.tick_params(axis="x", labelsize=8)
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.1, top=0.91, wspace=0.22)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def write_plots(rows: list[dict], summary: dict, cfg: BenchConfig, out: Path) -> None:
+    """Box plots per function (|f − f*| and evaluations) and the Fig. 4.2 histogram;
+    the box plots are drawn by ``cfg.workers`` processes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ix = _Rows(rows)
     box = out / "boxplots"
     box.mkdir(parents=True, exist_ok=True)
     algs = list(cfg.algorithms)
-    for key in cfg.functions:
-        bf = get_function(key)
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.6))
-        errs = [np.maximum(np.abs(_group(rows, key, a, "error")), 1e-16) for a in algs]
-        a1.boxplot(errs, tick_labels=algs)
-        a1.set_yscale("log")
-        a1.axhline(bf.tolerance, color="tab:red", lw=0.8, ls="--", label="tolerance")
-        a1.set_ylabel("|f − f*| (floored at 1e-16)")
-        a1.set_title(f"{key} {bf.name}: best value")
-        a1.legend(loc="upper right", fontsize=7)
-        a2.boxplot([_evals_for_anova(rows, key, a, cfg.budget) for a in algs], tick_labels=algs)
-        a2.set_ylabel("evaluations until f*")
-        a2.set_title(f"{key}: evaluations (budget when not reached)")
-        for ax in (a1, a2):
-            ax.tick_params(axis="x", labelsize=8)
-        fig.tight_layout()
-        fig.savefig(box / f"{key}.png", dpi=80)
-        plt.close(fig)
+    jobs = [
+        (
+            key,
+            algs,
+            [np.abs(ix.get(key, a, "error")) for a in algs],
+            [ix.evals(key, a, cfg.budget) for a in algs],
+            box / f"{key}.png",
+        )
+        for key in cfg.functions
+    ]
+    if cfg.workers > 1 and len(jobs) > 2:
+        with ProcessPoolExecutor(max_workers=cfg.workers) as pool:
+            list(pool.map(_plot_function, jobs))
+    else:
+        for job in jobs:
+            _plot_function(job)
     if "HYB" in algs:
         fig, ax = plt.subplots(figsize=(8, 3.6))
         labels = [ordering_label(i) for i in range(len(ORDERINGS))]

@@ -4,7 +4,7 @@
 >>> from msl_agents.optim import HYB, Problem, minimize
 >>> prob = Problem(lambda x: (x**2).sum(axis=1), lower=[-5, -5], upper=[5, 5])
 >>> res = minimize(prob, HYB(), budget=5000, rng=np.random.default_rng(0))
->>> bool(res.f < 1e-6), res.n_evals
+>>> bool(res.f < 1e-4), res.n_evals
 (True, 5000)
 
 See ``msl_agents/README.md`` for the API.

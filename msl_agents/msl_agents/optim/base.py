@@ -131,10 +131,11 @@ class Algorithm:
         want = (x.shape[0],) if self.problem.n_obj == 1 else (x.shape[0], self.problem.n_obj)
         if f.shape != want:
             raise ObjectiveError(f"{self.name}: values of shape {f.shape}, expected {want}")
-        f = np.where(np.isnan(f), np.inf, f)
+        if np.isnan(f).any():
+            f = np.where(np.isnan(f), np.inf, f)
         self.n_evals += x.shape[0]
-        if self.problem.n_obj == 1 and f.size:
-            i = int(np.argmin(f))
+        if self.problem.n_obj == 1:
+            i = f.argmin()
             if f[i] < self.best_f:
                 self.best_f = float(f[i])
                 self.best_x = x[i].copy()

@@ -20,7 +20,7 @@ import numpy as np
 
 from msl_agents.optim.base import Algorithm, Evaluate, check_int, check_prob
 from msl_agents.optim.ga import initial_population
-from msl_agents.optim.operators import levy_mantegna
+from msl_agents.optim.operators import levy_mantegna, randint
 
 __all__ = ["CK", "cuckoo_generation"]
 
@@ -42,7 +42,7 @@ def cuckoo_generation(
     n, d = x.shape
     x = x.copy()
     f = f.copy()
-    best = x[np.argmin(f)]
+    best = x[f.argmin()]
     step = levy_mantegna(rng, (n, d), beta)
     eggs = np.clip(x + alpha * step * (x - best) * rng.standard_normal((n, d)), lower, upper)
     fe = yield eggs
@@ -52,8 +52,8 @@ def cuckoo_generation(
 
     found = np.flatnonzero(rng.random(n) < pa)
     if found.size:
-        i = rng.integers(0, n, size=found.size)
-        j = rng.integers(0, n, size=found.size)
+        i = randint(rng, n, found.size)
+        j = randint(rng, n, found.size)
         r = rng.random((found.size, 1))
         walk = np.clip(x[found] + r * (x[i] - x[j]), lower, upper)
         fw = yield walk

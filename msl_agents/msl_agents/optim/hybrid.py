@@ -42,6 +42,7 @@ from msl_agents.errors import AlgorithmConfigError
 from msl_agents.optim.base import Algorithm, Evaluate, check_int, check_prob
 from msl_agents.optim.cuckoo import cuckoo_generation
 from msl_agents.optim.ga import GAOperators, ga_generation, initial_population
+from msl_agents.optim.operators import randint
 
 __all__ = ["HYB", "ORDERINGS", "ordering_label"]
 
@@ -129,7 +130,7 @@ class HYB(Algorithm):
         rank[order] = np.arange(p)
         elite = sched[order[: self.n_elite]]
         n_child = p - elite.shape[0]
-        cand = rng.integers(0, p, size=(n_child, self.tournament))
+        cand = randint(rng, p, (n_child, self.tournament))
         winners = cand[np.arange(n_child), np.argmin(rank[cand], axis=1)]
         children = sched[winners].copy()
         fresh = self._random_schedules(n_child)

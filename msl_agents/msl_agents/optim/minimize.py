@@ -79,7 +79,7 @@ def minimize(
             used += room
             if single:
                 chunks.append(fp)
-                i = int(np.argmin(fp))
+                i = fp.argmin()
                 if fp[i] < best_f:
                     best_f, best_x = float(fp[i]), part[i].copy()
             stop = "budget"
@@ -89,9 +89,8 @@ def minimize(
         algorithm.tell(x, fx)
         if single:
             chunks.append(fx)
-            i = int(np.argmin(fx))
-            if fx[i] < best_f:
-                best_f, best_x = float(fx[i]), x[i].copy()
+            if algorithm.best_f < best_f:  # tell() tracks the best told point
+                best_f, best_x = algorithm.best_f, algorithm.best_x
             if target is not None and best_f <= target:
                 stop = "target"
                 break

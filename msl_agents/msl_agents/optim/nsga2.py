@@ -26,6 +26,7 @@ from msl_agents.optim.operators import (
     PolynomialMutation,
     SBXCrossover,
     UniformResetMutation,
+    randint,
 )
 
 __all__ = [
@@ -168,8 +169,8 @@ def binary_tournament(
     crowded-comparison operator) the lower front rank wins. Remaining ties go to the larger
     crowding distance, then to a coin flip."""
     n = rank.shape[0]
-    a = rng.integers(0, n, size=k)
-    b = rng.integers(0, n, size=k)
+    a = randint(rng, n, k)
+    b = randint(rng, n, k)
     if f is None:
         a_first = rank[a] < rank[b]
         b_first = rank[b] < rank[a]

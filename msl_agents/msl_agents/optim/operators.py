@@ -35,7 +35,15 @@ __all__ = [
     "TournamentSelection",
     "UniformResetMutation",
     "levy_mantegna",
+    "randint",
 ]
+
+
+def randint(rng: np.random.Generator, n: int, size: int | tuple[int, ...]) -> np.ndarray:
+    """Uniform integers in ``[0, n)`` of shape ``size``. ``floor(U·n)`` from
+    ``rng.random``: same distribution as ``rng.integers`` and several times cheaper for the
+    small arrays of a generation (``Generator.integers`` has a large fixed cost)."""
+    return (rng.random(size) * n).astype(np.intp)
 
 
 def _positive(name: str, v: float) -> float:
@@ -67,8 +75,8 @@ class TournamentSelection:
     def __call__(
         self, f: np.ndarray, k: int, rng: np.random.Generator, generation: int = 0
     ) -> np.ndarray:
-        cand = rng.integers(0, f.shape[0], size=(k, int(self.size)))
-        return cand[np.arange(k), np.argmin(f[cand], axis=1)]
+        cand = randint(rng, f.shape[0], (k, int(self.size)))
+        return cand[np.arange(k), f[cand].argmin(axis=1)]
 
 
 @dataclass(frozen=True)
@@ -150,17 +158,16 @@ class BlendCrossover:
         self, p1: np.ndarray, p2: np.ndarray, rng: np.random.Generator
     ) -> tuple[np.ndarray, np.ndarray]:
         k, d = p1.shape
-        alpha = rng.integers(0, d, size=k)[:, None]
-        beta = rng.random((k, 1))
-        mate = rng.random((k, 1)) < self.rate
+        u = rng.random((k, 3))
+        alpha = (u[:, :1] * d).astype(np.intp)  # the blended variable
+        beta = u[:, 1:2]
+        mate = u[:, 2:3] < self.rate
         cols = np.arange(d)[None, :]
-        left = cols < alpha
-        at = cols == alpha
+        swap = (cols > alpha) & mate  # right of alpha: from the other parent
+        at = (cols == alpha) & mate
         diff = beta * (p1 - p2)
-        c1 = np.where(at, p1 - diff, np.where(left, p1, p2))
-        c2 = np.where(at, p2 + diff, np.where(left, p2, p1))
-        c1 = np.where(mate, c1, p1)
-        c2 = np.where(mate, c2, p2)
+        c1 = np.where(at, p1 - diff, np.where(swap, p2, p1))
+        c2 = np.where(at, p2 + diff, np.where(swap, p1, p2))
         return c1, c2
 
 
