@@ -144,6 +144,9 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
     bad_map.info.width, bad_map.info.height, bad_map.info.resolution = 10, 8, 1.0
     bad_map.data = [0] * 7
     pub_map.publish(bad_map)
+    # latched with depth 1: let the bad map arrive before the good one replaces it
+    assert spin_until(ros, lambda: "dropping malformed /map" in loc.output(), timeout=10), (
+        loc.output())
     grid = np.zeros((8, 10), dtype=bool)
     grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = True
     pub_map.publish(grid_to_msg(GridMap(grid, 1.0)))
