@@ -25,7 +25,10 @@ setup(
     zip_safe=False,
     maintainer="MSL maintainers",
     maintainer_email="maintainers@msl-robotics.org",
-    description="Metaheuristics (GA, POLY, CK, SA, PSO, hybrid), NSGA-II, the 30 benchmark functions, evolved search networks and the search-agent node.",
+    description=(
+        "Metaheuristics (GA, POLY, CK, SA, PSO, hybrid), NSGA-II, the 30 benchmark "
+        "functions, evolved search networks and the search-agent node."
+    ),
     license="Apache-2.0",
     entry_points={"console_scripts": ENTRY_POINTS},
 )

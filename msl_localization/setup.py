@@ -26,7 +26,10 @@ setup(
     zip_safe=False,
     maintainer="MSL maintainers",
     maintainer_email="maintainers@msl-robotics.org",
-    description="Particle filters (standard, double, triple, preprocessed+triple, KLD) and the localization node.",
+    description=(
+        "Particle filters (standard, double, triple, preprocessed+triple, KLD) and the "
+        "localization node."
+    ),
     license="Apache-2.0",
     entry_points={"console_scripts": ENTRY_POINTS},
 )

@@ -30,7 +30,11 @@ setup(
     zip_safe=False,
     maintainer="MSL maintainers",
     maintainer_email="maintainers@msl-robotics.org",
-    description="Scenario files and validation, the vectorised world model, the simulator node with its referee, the scripted driver, MCAP record/play/info tools and the mission launcher.",
+    description=(
+        "Scenario files and validation, the vectorised world model, the simulator node "
+        "with its referee, the scripted driver, MCAP record/play/info tools and the "
+        "mission launcher."
+    ),
     license="Apache-2.0",
     entry_points={"console_scripts": ENTRY_POINTS},
 )
