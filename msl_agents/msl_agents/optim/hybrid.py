@@ -17,13 +17,19 @@ schedules evolves by major epochs:
 
 How a schedule drives the working population (``mode``):
 
-- ``"branch"`` (default): every schedule of a major epoch starts from the same working
-  population (so schedules are compared on the same task), and the population produced
-  by the top-ranked schedule becomes the working population of the next major epoch.
+- ``"merge"`` (default): every schedule of a major epoch starts from the same working
+  population (so schedules are compared on the same task); the next working population is
+  the best ``pop_size`` distinct members of everything the schedules produced (so no
+  evaluation is wasted; copies are dropped because every branch carries the same elites).
+- ``"branch"``: as merge, but the population of the top-ranked schedule alone becomes the
+  next working population (the other schedules' evaluations only rank them).
 - ``"chain"``: schedules run one after another, each continuing from the population the
   previous one left; its score is the best value at the end of its turn.
 - ``"restart"``: as the thesis's code (``ResetVariables`` after every schedule): each
   schedule starts from a fresh random population.
+
+On the 30 benchmark functions at 25,000 evaluations (10 runs each) merge solved 26 in the
+median run, branch 21 (see ``docs/optbench.md``), hence the default.
 
 The thesis's code scores a schedule with the global best so far (``m_dBestFitnessScore``
 is overwritten by ``m_dGlobal_best``), which makes every later schedule look at least as
@@ -59,6 +65,22 @@ ORDERINGS: tuple[tuple[str, str, str], ...] = (
 _MODES = ("branch", "chain", "restart", "merge")
 
 
+def _best_unique(x: np.ndarray, f: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n`` best distinct rows of ``x`` (copies only when fewer than n are distinct).
+
+    Every branch starts from the same population and keeps its elites, so the union holds
+    many copies of the same points; keeping copies would collapse the working population
+    onto a few points (and cuckoo search's step, proportional to the distance to the best,
+    to zero)."""
+    _, first = np.unique(x, axis=0, return_index=True)
+    order = first[np.argsort(f[first], kind="stable")]
+    if order.size < n:
+        rest = np.setdiff1d(np.arange(f.size), order, assume_unique=True)
+        order = np.concatenate([order, rest[np.argsort(f[rest], kind="stable")]])
+    keep = order[:n]
+    return x[keep], f[keep]
+
+
 def ordering_label(index: int) -> str:
     """``"GA, POLY, CK"`` for ordering ``index`` (0..5)."""
     return ", ".join(ORDERINGS[index])
@@ -69,7 +91,7 @@ class HYB(Algorithm):
 
     Parameters: ``pop_size`` (working population, 50), ``n_schedules`` (10),
     ``n_elite`` (5), ``tournament`` (3), ``schedule_mutation`` (0.2 per gene),
-    ``max_count`` (5), ``max_major`` (50), ``mode`` ("branch"), ``target`` (stop when the
+    ``max_count`` (5), ``max_major`` (50), ``mode`` ("merge"), ``target`` (stop when the
     best value is <= target; None), ``ga`` (:class:`~msl_agents.optim.ga.GAOperators` for
     the GA and POLY sub-epochs), ``ck_alpha``/``ck_beta``/``ck_pa`` (cuckoo search), and
     ``initial`` (optional starting points).
@@ -205,10 +227,11 @@ class HYB(Algorithm):
             order = np.lexsort((costs, scores))
             win = int(order[0])
             if self.mode == "merge":
-                ax = np.concatenate([q[0] for q in pops] + [x])
-                af = np.concatenate([q[1] for q in pops] + [f])
-                keep = np.argsort(af, kind="stable")[: self.pop_size]
-                x, f = ax[keep], af[keep]
+                x, f = _best_unique(
+                    np.concatenate([q[0] for q in pops] + [x]),
+                    np.concatenate([q[1] for q in pops] + [f]),
+                    self.pop_size,
+                )
             elif self.mode != "chain":
                 x, f = pops[win]
             self.info["winning_orderings"].append(int(sched[win, 0]))
