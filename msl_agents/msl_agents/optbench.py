@@ -443,8 +443,13 @@ def summarize(rows: list[dict], cfg: BenchConfig) -> dict[str, Any]:
         for v in str(r["hyb_winning_orderings"]).split(";"):
             if v != "":
                 orderings_epoch[int(v)] += 1
+    wall_by_alg = {
+        a: round(float(sum(ix.get(k, a, "wall_s").sum() for k in cfg.functions)), 2)
+        for a in cfg.algorithms
+    }
     return {
         "per_function": per_fn,
+        "wall_s_by_algorithm": wall_by_alg,
         "solved": solved,
         "runs_reached": runs_ok,
         "hyb_vs_de": versus,

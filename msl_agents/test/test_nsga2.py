@@ -126,6 +126,7 @@ def test_nsga2_is_deterministic_by_seed():
 
 
 @pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # pymoo's own np.row_stack
 @pytest.mark.parametrize("which", [1, 2, 3])
 def test_nsga2_hypervolume_within_one_percent_of_pymoo_on_zdt(which):
     from pymoo.algorithms.moo.nsga2 import NSGA2 as PymooNSGA2
