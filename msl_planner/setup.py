@@ -8,6 +8,8 @@ PACKAGE = "msl_planner"
 
 # Console scripts: one line per entry point, "name = module:function".
 ENTRY_POINTS: list[str] = [
+    "msl-qlearn = msl_planner.qlearn_cli:main",
+    "mdp-agent = msl_planner.mdp_agent_node:main",
 ]
 
 setup(

@@ -1,0 +1,26 @@
+# Parameters of the MDP-agent node (mdp-agent), with their defaults.
+# Mirrors msl_planner.agent_core.AgentConfig (a unit test checks it).
+# Use: mdp-agent --ros-args -r __ns:=/mdp_agent --params-file mdp_agent.yaml
+# ("/**" matches the node in any namespace.)
+/**:
+  ros__parameters:
+    robot: ''
+    confirm_radius: 1.0
+    thrust1: 0.5
+    thrust2_factor: 3.0
+    use_thrust2: true
+    boost_distance: 2.0
+    turn_step: 0.1
+    dt: 0.1
+    heading_gain: 3.0
+    turn_in_place: 0.8
+    connectivity: 8
+    p_intended: 0.8
+    living_cost: 1.0
+    tol: 1.0e-06
+    max_sweeps: 100000
+    occupied_threshold: 50
+    unknown_is_obstacle: true
+    action_selection: policy
+    particles_max_age: 1.0
+    throttle_s: 2.0
