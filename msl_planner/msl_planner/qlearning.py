@@ -14,9 +14,12 @@ door toggles between episodes. The door state is part of the MDP state
 (§3.5: "S ... must encapsulate ... the state of the world (open or closed
 door)"), so the shared table holds one (S_w, A) block per door state ``w``.
 All agents act in the same episode; at each tick every agent picks an
-ε-greedy action from the same table and all updates are applied together
-(``np.add.at``, so two agents updating the same pair both count). The agents
-are vectorised: no Python loop over agents.
+ε-greedy action from the same table and all updates of the tick are applied
+together. When k agents update the same state-action pair in one tick, the
+pair moves towards the mean of their k targets with step 1 − (1 − α)^k: what
+k sequential updates with equal targets give, and stable for any k (summing
+the k updates would overshoot once kα > 2). The agents are vectorised: no
+Python loop over agents.
 
 The learner only sees sampled transitions; the known model of each world is
 used only to score the greedy policy (:func:`greedy_return`,
@@ -156,6 +159,9 @@ def q_episode(
     terminal, goal, sink = tables.terminal, tables.goal, tables.sink
     agents = np.arange(n_agents)
     alpha, gamma = cfg.alpha, cfg.gamma
+    qf = q.reshape(-1)  # flat view (q is C-contiguous)
+    if not np.shares_memory(qf, q):
+        raise MdpConfigError("q", "the Q-table must be a C-contiguous array")
     s = np.asarray(starts, dtype=np.int64).copy()
     returns = np.zeros(n_agents)
     reached = np.zeros(n_agents, dtype=bool)
@@ -183,10 +189,16 @@ def q_episode(
         future = q[s2].max(axis=1)  # 0 for terminal states and the sink
         if gamma != 1.0:
             future *= gamma
-        delta = r + future
-        delta -= qs[agents, a]
-        delta *= alpha
-        np.add.at(q, (s, a), delta)
+        target = r + future
+        if n_agents == 1:
+            q[s, a] += alpha * (target - qs[agents, a])
+        else:
+            # k agents on one pair this tick: mean target, step 1 - (1 - α)^k (see module doc)
+            key = s * a_count + a
+            count = np.bincount(key, minlength=qf.size)[key]
+            mean_target = np.bincount(key, weights=target, minlength=qf.size)[key] / count
+            old = qf[key]
+            qf[key] = old + (1.0 - (1.0 - alpha) ** count) * (mean_target - old)
         returns += r
         reached |= goal[s2]
         s = np.where(terminal[s2], sink, s2)

@@ -51,14 +51,19 @@ def test_update_bootstraps_on_the_max_of_the_next_state() -> None:
     assert q[0, 0] == pytest.approx(1.0 + 0.5 * (-1.0 + 0.9 * 4.0 - 1.0))
 
 
-def test_simultaneous_updates_of_shared_table_accumulate() -> None:
+@pytest.mark.parametrize("alpha", [0.1, 0.5, 1.0])
+def test_simultaneous_updates_of_one_pair_act_like_sequential_ones(alpha: float) -> None:
     mdp = _corridor()
     tables = EpisodeTables(mdp)
     q = tables.new_table(0.0)
     q[0] = [0.5, -5.0, -5.0, -5.0]
-    cfg = QLearningConfig(alpha=0.1, epsilon=0.0)
-    q_episode(tables, q, np.array([0, 0]), cfg, np.random.default_rng(0))
-    assert q[0, 0] == pytest.approx(0.5 + 2 * 0.1 * (9.0 - 0.5))
+    cfg = QLearningConfig(alpha=alpha, epsilon=0.0)
+    q_episode(tables, q, np.array([0, 0, 0, 0, 0]), cfg, np.random.default_rng(0))
+    sequential = 0.5
+    for _ in range(5):
+        sequential += alpha * (9.0 - sequential)
+    assert q[0, 0] == pytest.approx(sequential)
+    assert q[0, 0] <= 9.0  # never overshoots the target
 
 
 def test_q_learning_converges_to_the_optimal_policy_on_a_small_grid() -> None:
