@@ -15,3 +15,6 @@ scripted_driver:
     max_yaw_rate: 1.0
     tolerance: 0.3
     loop: true
+    report_sources: false
+    report_threshold: 0.4
+    report_separation: 2.0

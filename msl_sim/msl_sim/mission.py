@@ -89,7 +89,7 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
     if search:
         procs.append(ProcSpec("search_agents", ["scripted-driver", *ros_args({
             "robots": search, "pattern": "lawnmower", "speed": scn.robots.thrust2,
-            "use_sim_time": True})]))
+            "report_sources": True, "use_sim_time": True})]))
     if "mdp_agent" in robots:
         if args.mdp == "mdp" and _have("mdp-agent"):
             procs.append(ProcSpec("mdp_agent", ["mdp-agent", *ros_args(

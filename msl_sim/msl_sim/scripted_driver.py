@@ -21,12 +21,19 @@ from nav_msgs.msg import OccupancyGrid
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from msl_interfaces.msg import GradientReading, SourceReport
 from msl_sim import contract as C
 from msl_sim import params as P
-from msl_sim.driver_core import FollowerConfig, GridRouter, WaypointFollower, lawnmower_waypoints
+from msl_sim.driver_core import (
+    FollowerConfig,
+    GridRouter,
+    PeakDetector,
+    WaypointFollower,
+    lawnmower_waypoints,
+)
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, ParameterError
 from msl_sim.msgconv import msg_to_grid, pose_xyyaw
-from msl_sim.ros_common import Throttle, fast_publisher, qos
+from msl_sim.ros_common import Throttle, fast_publisher, qos, stamp_ns
 
 NODE_NAME = "scripted_driver"
 
@@ -45,6 +52,9 @@ class DriverConfig:
     max_yaw_rate: float = 1.0  # rad/s
     tolerance: float = 0.3  # m
     loop: bool = True  # restart the pattern when done
+    report_sources: bool = False  # publish /sources/reported at concentration peaks
+    report_threshold: float = 0.4  # concentration a peak must exceed to be reported
+    report_separation: float = 2.0  # m between two reports of one robot
 
     def validate(self) -> None:
         """Raise ParameterError naming the first bad field."""
@@ -70,11 +80,23 @@ class ScriptedDriver(Node):
         self.followers: dict[str, WaypointFollower | None] = {r: None for r in self.cfg.robots}
         self.grid = None
         self.pubs: dict[str, object] = {}
+        self.detectors = {r: PeakDetector(self.cfg.report_threshold, 0.1,
+                                          self.cfg.report_separation) for r in self.cfg.robots}
+        self.last_gradient: dict[str, tuple[int, float, float]] = {}
+        self.report_ids = dict.fromkeys(self.cfg.robots, 0)
+        self.pub_report = (self.create_publisher(SourceReport, C.SOURCES_REPORTED.name,
+                                                 qos(C.SOURCES_REPORTED.qos))
+                           if self.cfg.report_sources else None)
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
         for i, robot in enumerate(self.cfg.robots):
             pose_topic = C.robot_topic(robot, C.POSE) if robot else C.POSE.name
             cmd_topic = C.robot_topic(robot, C.CMD_VEL) if robot else C.CMD_VEL.name
             self.pubs[robot] = fast_publisher(self, TwistStamped, cmd_topic, C.CMD_VEL.qos)
+            if self.cfg.report_sources:
+                grad_topic = C.robot_topic(robot, C.GRADIENT) if robot else C.GRADIENT.name
+                self.create_subscription(
+                    GradientReading, grad_topic,
+                    lambda msg, robot=robot: self._on_gradient(robot, msg), qos(C.GRADIENT.qos))
             self.create_subscription(
                 PoseWithCovarianceStamped, pose_topic,
                 lambda msg, robot=robot, i=i: self._on_pose(robot, i, msg), qos(C.POSE.qos))
@@ -104,6 +126,33 @@ class ScriptedDriver(Node):
             wps = np.zeros((0, 2))
         return WaypointFollower(wps, self.router, fc, loop=c.loop)
 
+    def _on_gradient(self, robot: str, msg: GradientReading) -> None:
+        rays = np.asarray(msg.concentration, dtype=float)
+        rays = rays[np.isfinite(rays)]
+        self.last_gradient[robot] = (stamp_ns(msg.header.stamp), float(msg.center_concentration),
+                                     float(rays.max()) if rays.size else -math.inf)
+
+    def _maybe_report(self, robot: str, x: float, y: float, msg: PoseWithCovarianceStamped) -> None:
+        """Feed the centre reading taken at this pose's stamp to the peak detector."""
+        last = self.last_gradient.get(robot)
+        if last is None or last[0] != stamp_ns(msg.header.stamp):
+            return
+        hit = self.detectors[robot].update(x, y, last[1], last[2])
+        if hit is None:
+            return
+        rep = SourceReport()
+        rep.header.stamp = msg.header.stamp
+        rep.header.frame_id = C.MAP_FRAME
+        rep.robot = robot or self.get_namespace().strip("/")
+        rep.id = self.report_ids[robot]
+        self.report_ids[robot] += 1
+        rep.position.x, rep.position.y = hit[0], hit[1]
+        rep.position_std = float(self.cfg.spacing / 2.0)
+        rep.concentration = float(hit[2])
+        self.pub_report.publish(rep)
+        self.get_logger().info(f"{rep.robot} reports a source at ({hit[0]:.2f}, {hit[1]:.2f}), "
+                               f"concentration {hit[2]:.2f}")
+
     def _on_pose(self, robot: str, i: int, msg: PoseWithCovarianceStamped) -> None:
         x, y, yaw = pose_xyyaw(msg.pose.pose)
         v = w = 0.0
@@ -112,6 +161,8 @@ class ScriptedDriver(Node):
                 self.get_logger().warning(f"non-finite pose for {robot or 'self'}: idling")
         elif self.followers.get(robot) is not None:
             v, w = self.followers[robot].command(x, y, yaw)
+            if self.pub_report is not None:
+                self._maybe_report(robot, x, y, msg)
         out = TwistStamped()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = C.base_frame(robot) if robot else "base_link"
