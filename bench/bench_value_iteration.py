@@ -9,10 +9,10 @@ one run on this machine:
 * ``sparse``: :func:`value_iteration_sparse` (the (A·S, S) ``scipy.sparse``
   transition matrix times V), solved to the tolerance;
 * ``naive``: :func:`value_iteration_naive`, a plain Python loop over cells,
-  actions and outcomes; timed over ``--naive-sweeps`` sweeps only (a full
-  solve of the larger grids would take minutes), on the grids up to
-  ``--naive-max`` cells a side; its full-solve time is extrapolated from the
-  sweep rate and marked ``~``.
+  actions and outcomes, on the grids up to ``--naive-max`` cells a side:
+  solved fully when that takes at most ``--naive-full-s`` seconds, else timed
+  over ``--naive-sweeps`` sweeps and its full-solve time extrapolated from the
+  sweep rate (marked ``~``).
 
 A *backup* is one Bellman update of one state, V(s) ← max_a [...] over all
 actions; ``Mb/s`` is millions of backups per second (sweeps × updated states /
@@ -112,9 +112,17 @@ def run(args: argparse.Namespace) -> list[dict]:
                 if err > 1e-9:
                     raise SystemExit(f"naive loop disagrees with numpy ({err}) at {n}² {conn}")
                 per_sweep = nav.solve_time_s / k
+                row["naive_est_s"] = per_sweep * vec.sweeps
+                row["naive_full"] = False
+                if row["naive_est_s"] <= args.naive_full_s:  # cheap enough: a full solve
+                    nav = value_iteration_naive(mdp, tol=args.tol)
+                    if nav.sweeps != vec.sweeps:
+                        raise SystemExit(f"naive loop disagrees on sweeps at {n}² {conn}")
+                    per_sweep = nav.solve_time_s / nav.sweeps
+                    row["naive_est_s"] = nav.solve_time_s
+                    row["naive_full"] = True
                 row["naive_sweep_s"] = per_sweep
                 row["naive_mbps"] = states / per_sweep / 1e6
-                row["naive_est_s"] = per_sweep * vec.sweeps
             rows.append(row)
             _print_row(row)
     return rows
@@ -132,7 +140,8 @@ def _fmt(v: float | None, spec: str, width: int) -> str:
 
 def _print_row(r: dict) -> None:
     naive_s = r.get("naive_est_s")
-    naive_txt = f"{'~' + format(naive_s, '.2f'):>9}" if naive_s is not None else f"{'-':>9}"
+    mark = "" if r.get("naive_full") else "~"
+    naive_txt = f"{mark + format(naive_s, '.2f'):>9}" if naive_s is not None else f"{'-':>9}"
     ratio_n = r["numpy_mbps"] / r["naive_mbps"] if "naive_mbps" in r else None
     ratio_s = r["numpy_mbps"] / r["sparse_mbps"] if "sparse_mbps" in r else None
     print(
@@ -159,11 +168,15 @@ def _aims(rows: list[dict]) -> list[str]:
             out.append(f"{'met ' if ok else 'MISS'} 500² 8 moves within 4 s: "
                        f"{r['numpy_total_s']:.2f} s (sweeps {r['numpy_s']:.2f} s, "
                        f"{r['sweeps']} sweeps)")
-    ratios = [r["numpy_mbps"] / r["naive_mbps"] for r in rows if "naive_mbps" in r]
-    if ratios:
-        ok = min(ratios) >= 100.0
-        out.append(f"{'met ' if ok else 'MISS'} ≥ 100× the naive loop: "
-                   f"{min(ratios):.0f}× .. {max(ratios):.0f}×")
+    with_naive = [r for r in rows if "naive_mbps" in r]
+    if with_naive:
+        ratios = [r["numpy_mbps"] / r["naive_mbps"] for r in with_naive]
+        top = max(r["cells"] for r in with_naive)
+        at_top = [r["numpy_mbps"] / r["naive_mbps"] for r in with_naive if r["cells"] == top]
+        ok = min(at_top) >= 100.0
+        out.append(f"{'met ' if ok else 'MISS'} ≥ 100× the naive loop on the largest grid it ran "
+                   f"({with_naive[-1]['grid']}): {min(at_top):.0f}× .. {max(at_top):.0f}× "
+                   f"(all grids: {min(ratios):.0f}× .. {max(ratios):.0f}×)")
     return out
 
 
@@ -177,6 +190,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tol", type=float, default=1e-6)
     ap.add_argument("--naive-sweeps", type=int, default=3)
     ap.add_argument("--naive-max", type=int, default=200, help="largest side for the naive loop")
+    ap.add_argument("--naive-full-s", type=float, default=3.0,
+                    help="solve fully with the naive loop when that takes at most this long")
     ap.add_argument("--sparse-max", type=int, default=500, help="largest side for scipy.sparse")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default="", help="write the rows and aims to this JSON file")

@@ -21,6 +21,12 @@ Outputs in ``--out`` (default ``msl_runs/qlearn-<time>``):
 
 Usage: ``msl-qlearn [--quick] [--agents 1 4 5] [--seeds 5] [--out DIR]``.
 ``--quick`` (one seed, at most 1500 episodes per run) takes well under 30 s.
+
+Defaults: deterministic moves (``--p-intended 1``; the thesis does not say
+that §6.3's moves slip), α = 1 (the natural rate for deterministic
+transitions; 0.2 by default with slips), ε = 0.1, γ = 1, agents start at S,
+converged = greedy return within 0.5 of the optimum in both door states for
+10 episodes in a row.
 """
 
 from __future__ import annotations
@@ -59,7 +65,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--seeds", type=int, default=5, help="runs per number of agents")
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--episodes", type=int, default=6000, help="episode limit per run")
-    ap.add_argument("--alpha", type=float, default=0.5, help="learning rate α")
+    ap.add_argument("--alpha", type=float, default=None,
+                    help="learning rate α (default 1.0 with deterministic moves, else 0.2)")
     ap.add_argument("--epsilon", type=float, default=0.1, help="ε of the ε-greedy behaviour")
     ap.add_argument("--gamma", type=float, default=1.0, help="discount γ")
     ap.add_argument("--p-intended", type=float, default=1.0,
@@ -235,6 +242,8 @@ def run(args: argparse.Namespace) -> int:
         args.seeds = 1
         args.episodes = min(args.episodes, 1500)
         args.patience = min(args.patience, 5)
+    if args.alpha is None:
+        args.alpha = 1.0 if args.p_intended >= 1.0 else 0.2
     if args.seeds < 1 or any(n < 1 for n in args.agents):
         raise ConfigError("agents/seeds", "need at least one seed and one agent")
     cfg = QLearningConfig(alpha=args.alpha, gamma=args.gamma, epsilon=args.epsilon,
