@@ -60,19 +60,20 @@ def ga_generation(
     (n, d) with values ``f`` (n,). Yields the ``n − n_elite`` children for evaluation and
     returns the next population ``(x, f)``; elites keep their known values."""
     n = x.shape[0]
-    order = np.argsort(f, kind="stable")
+    order = f.argsort(kind="stable")
     n_elite = min(ops.n_elite, n - 1)
     elite = order[:n_elite]
     n_child = n - n_elite
     n_pairs = (n_child + 1) // 2
     if polygamy:
         p1 = np.repeat(x[order[:1]], n_pairs, axis=0)
+        p2 = x[ops.selection(f, n_pairs, rng, generation)]
     else:
-        p1 = x[ops.selection(f, n_pairs, rng, generation)]
-    p2 = x[ops.selection(f, n_pairs, rng, generation)]
+        mates = x[ops.selection(f, 2 * n_pairs, rng, generation)]
+        p1, p2 = mates[:n_pairs], mates[n_pairs:]
     c1, c2 = ops.crossover(p1, p2, rng)
     children = np.concatenate([c1, c2], axis=0)[:n_child]
-    children = np.clip(ops.mutation(children, lower, upper, rng), lower, upper)
+    children = np.minimum(np.maximum(ops.mutation(children, lower, upper, rng), lower), upper)
     fc = yield children
     return (
         np.concatenate([x[elite], children], axis=0),

@@ -13,6 +13,7 @@ Any callable with the matching signature can replace the classes below.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -250,9 +251,12 @@ class UniformResetMutation:
     def __call__(
         self, x: np.ndarray, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator
     ) -> np.ndarray:
-        mask = rng.random(x.shape) < self.rate
-        fresh = lower + rng.random(x.shape) * (upper - lower)
-        return np.where(mask, fresh, x)
+        # one uniform draw per variable: u < rate selects it, and given that, u / rate is
+        # again U(0, 1) and places the fresh value
+        u = rng.random(x.shape)
+        if self.rate <= 0:
+            return x.copy()
+        return np.where(u < self.rate, lower + (u / self.rate) * (upper - lower), x)
 
 
 @dataclass(frozen=True)
@@ -310,18 +314,22 @@ class PolynomialMutation:
 
 
 # ======================================================================= Lévy flights
+@functools.lru_cache(maxsize=16)
+def _mantegna_sigma(beta: float) -> float:
+    return (
+        math.gamma(1 + beta)
+        * math.sin(math.pi * beta / 2)
+        / (math.gamma((1 + beta) / 2) * beta * 2 ** ((beta - 1) / 2))
+    ) ** (1 / beta)
+
+
 def levy_mantegna(
     rng: np.random.Generator, shape: tuple[int, ...], beta: float = 1.5
 ) -> np.ndarray:
     """Lévy-stable steps by Mantegna's algorithm (Mantegna 1994; Yang & Deb 2009):
     ``u / |v|^(1/β)`` with ``u ~ N(0, σ_u²)``, ``v ~ N(0, 1)`` and
     ``σ_u = [Γ(1+β) sin(πβ/2) / (Γ((1+β)/2) β 2^((β−1)/2))]^(1/β)``. Shape ``shape``."""
-    sigma_u = (
-        math.gamma(1 + beta)
-        * math.sin(math.pi * beta / 2)
-        / (math.gamma((1 + beta) / 2) * beta * 2 ** ((beta - 1) / 2))
-    ) ** (1 / beta)
-    u = rng.standard_normal(shape) * sigma_u
+    u = rng.standard_normal(shape) * _mantegna_sigma(float(beta))
     v = rng.standard_normal(shape)
     return u / np.abs(v) ** (1 / beta)
 

@@ -88,12 +88,13 @@ class Problem:
         f = np.asarray(self.objective(x), dtype=float)
         n = x.shape[0]
         want = (n,) if self.n_obj == 1 else (n, self.n_obj)
-        if self.n_obj == 1 and f.shape == (n, 1):
-            f = f[:, 0]
         if f.shape != want:
-            raise ObjectiveError(
-                f"objective {self.name or ''} returned shape {f.shape}, expected {want}"
-            )
+            if self.n_obj == 1 and f.shape == (n, 1):
+                f = f[:, 0]
+            else:
+                raise ObjectiveError(
+                    f"objective {self.name or ''} returned shape {f.shape}, expected {want}"
+                )
         if np.isnan(f).any():
             f = np.where(np.isnan(f), np.inf, f)
         return f
