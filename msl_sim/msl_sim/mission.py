@@ -92,8 +92,10 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
             "report_sources": True, "use_sim_time": True})]))
     if "mdp_agent" in robots:
         if args.mdp == "mdp" and _have("mdp-agent"):
-            procs.append(ProcSpec("mdp_agent", ["mdp-agent", *ros_args(
-                {"use_sim_time": True}, ns="mdp_agent")]))
+            procs.append(ProcSpec("mdp_agent", ["mdp-agent", *ros_args({
+                "use_sim_time": True, "confirm_radius": scn.mission.confirm_radius,
+                "thrust1": scn.robots.thrust1, "turn_step": scn.robots.turn_step,
+                "dt": scn.mission.dt}, ns="mdp_agent")]))
         else:
             procs.append(ProcSpec("mdp_agent", ["scripted-driver", *ros_args(
                 {"robots": ["mdp_agent"], "pattern": "idle", "use_sim_time": True})]))
