@@ -115,9 +115,14 @@ def _summary(out: Path) -> str:
         f"  sources confirmed {rep['sources_confirmed']}/{len(rep['sources'])}, "
         f"false reports {rep['false_reports']}",
     ]
+    def _t(v: float | None) -> str:
+        return "never" if v is None else f"at {v:.1f} s"
+
     for s in rep["sources"]:
+        err = "" if s["error_m"] is None else f", error {s['error_m']:.2f} m"
         lines.append(f"    source at ({s['x']:.1f}, {s['y']:.1f}) I={s['intensity']:.2f}: "
-                     f"reported {s['reported_at_s']}, confirmed {s['confirmed_at_s']}")
+                     f"reported {_t(s['reported_at_s'])}, confirmed {_t(s['confirmed_at_s'])}"
+                     f"{err}")
     for robot, loc in rep.get("localization", {}).items():
         if loc.get("rmse_m") is not None:
             lines.append(f"  {robot}: pose RMSE {loc['rmse_m']:.3f} m, "
