@@ -35,11 +35,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -58,8 +56,8 @@ from msl_localization.ros_convert import (
 )
 from msl_sim import contract as C
 from msl_sim import params as P
-from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, ParameterError
-from msl_sim.ros_common import Throttle, fast_publisher, from_time_msg, qos, stamp_ns
+from msl_sim.errors import ParameterError
+from msl_sim.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
 
 NODE_NAME = "localization"
 
@@ -341,22 +339,8 @@ class LocalizationNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``localization-node``."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = LocalizationNode()
-        rclpy.spin(node)
-    except ConfigError as exc:
-        print(f"localization-node: {exc}", file=sys.stderr)
-        code = EXIT_INVALID_INPUT
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(LocalizationNode, "localization-node", args,
+                     schema=(LocalizationConfig, NODE_NAME))
 
 
 if __name__ == "__main__":

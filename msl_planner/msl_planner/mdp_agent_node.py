@@ -26,20 +26,17 @@ import math
 import sys
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from msl_interfaces.msg import SourceReport
 from msl_planner.agent_core import AgentConfig, Grid, MdpAgentCore, StepOutput, Target
-from msl_planner.errors import EXIT_INVALID_INPUT, ConfigError
 from msl_sim import contract as C
 from msl_sim import params as P
 from msl_sim.msgconv import msg_to_values, pose_xyyaw, set_pose
-from msl_sim.ros_common import Throttle, fast_publisher, from_time_msg, qos
+from msl_sim.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node
 
 NODE_NAME = "mdp_agent"
 
@@ -203,39 +200,10 @@ class MdpAgentNode(Node):
         self.pub_plan.publish(path)
 
 
-def param_files(argv: list[str]) -> list[str]:
-    """Paths given with ``--params-file`` after ``--ros-args``."""
-    if "--ros-args" not in argv:
-        return []
-    rest = argv[argv.index("--ros-args") + 1:]
-    return [rest[i + 1] for i, a in enumerate(rest[:-1]) if a == "--params-file"]
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point ``mdp-agent``."""
-    argv = list(sys.argv if args is None else args)
-    try:  # validate parameter files up front: unknown keys, wrong types, bad values
-        for path in param_files(argv):
-            P.load_param_file(path, AgentConfig, NODE_NAME)
-    except ConfigError as exc:
-        print(f"mdp-agent: {exc}", file=sys.stderr)
-        return EXIT_INVALID_INPUT
-    rclpy.init(args=args)
-    node: MdpAgentNode | None = None
-    code = 0
-    try:
-        node = MdpAgentNode()
-        rclpy.spin(node)
-    except (ConfigError, ParameterException) as exc:
-        print(f"mdp-agent: {exc}", file=sys.stderr)
-        code = EXIT_INVALID_INPUT
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(MdpAgentNode, "mdp-agent", args, config_errors=(ParameterException,),
+                     schema=(AgentConfig, NODE_NAME))
 
 
 if __name__ == "__main__":

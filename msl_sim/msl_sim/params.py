@@ -132,3 +132,24 @@ def load_param_file(path: str | Path, cls: type[T], node_name: str) -> T:
         merged.update(params)
     merged.pop("use_sim_time", None)
     return from_mapping(cls, merged, origin=str(p))
+
+
+def param_files(argv: list[str]) -> list[str]:
+    """Paths given with ``--params-file`` after ``--ros-args`` in ``argv``."""
+    if "--ros-args" not in argv:
+        return []
+    rest = argv[argv.index("--ros-args") + 1:]
+    return [rest[i + 1] for i, a in enumerate(rest[:-1]) if a == "--params-file"]
+
+
+def check_param_files(argv: list[str], cls: type, node_name: str) -> None:
+    """Validate every ``--params-file`` in ``argv`` against ``cls`` before a node starts.
+
+    rclpy silently ignores unknown keys in a parameter file; this makes them (and
+    wrong types) an error naming the field.
+
+    Raises:
+        ParameterError: the first problem found.
+    """
+    for path in param_files(argv):
+        load_param_file(path, cls, node_name)

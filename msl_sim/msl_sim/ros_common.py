@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 from builtin_interfaces.msg import Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -88,3 +89,51 @@ def fast_publisher(node: object, msg_type: type, topic: str, spec: QosSpec) -> o
     return node.create_publisher(
         msg_type, topic, qos(spec),
         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None = None,
+              config_errors: tuple[type[BaseException], ...] = (),
+              schema: tuple[type, str] | None = None) -> int:
+    """The body of every spinning node's ``main``: validate, init, spin, clean shutdown.
+
+    ``schema`` = (config dataclass, node name): every ``--params-file`` is
+    validated against it before rclpy starts. Invalid parameters or input
+    files (:class:`~msl_sim.errors.ConfigError`, plus ``config_errors``) print
+    ``prog: field: message`` and return exit code 2; SIGINT and SIGTERM end
+    the spin normally (exit code 0) so that ``destroy_node`` runs.
+    """
+    import signal
+    import sys
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError
+    from msl_sim.params import check_param_files
+
+    def _term(_sig: int, _frame: object) -> None:
+        raise KeyboardInterrupt
+
+    if schema is not None:
+        try:
+            check_param_files(list(sys.argv if args is None else args), *schema)
+        except ConfigError as exc:
+            print(f"{prog}: {exc}", file=sys.stderr)
+            return EXIT_INVALID_INPUT
+    rclpy.init(args=args)
+    signal.signal(signal.SIGTERM, _term)
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except (ConfigError, *config_errors) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        code = EXIT_INVALID_INPUT
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code

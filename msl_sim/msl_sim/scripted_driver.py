@@ -15,10 +15,8 @@ import sys
 from dataclasses import dataclass
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from msl_interfaces.msg import GradientReading, SourceReport
@@ -31,9 +29,9 @@ from msl_sim.driver_core import (
     WaypointFollower,
     lawnmower_waypoints,
 )
-from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, ParameterError
+from msl_sim.errors import ParameterError
 from msl_sim.msgconv import msg_to_grid, pose_xyyaw
-from msl_sim.ros_common import Throttle, fast_publisher, qos, stamp_ns
+from msl_sim.ros_common import Throttle, fast_publisher, qos, spin_node, stamp_ns
 
 NODE_NAME = "scripted_driver"
 
@@ -173,22 +171,7 @@ class ScriptedDriver(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point ``scripted-driver``."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ScriptedDriver()
-        rclpy.spin(node)
-    except ConfigError as exc:
-        print(f"scripted-driver: {exc}", file=sys.stderr)
-        code = EXIT_INVALID_INPUT
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return spin_node(ScriptedDriver, "scripted-driver", args, schema=(DriverConfig, NODE_NAME))
 
 
 if __name__ == "__main__":

@@ -482,6 +482,11 @@ def main(args: list[str] | None = None) -> int:
     """Entry point ``msl-sim``."""
     import signal
 
+    try:
+        P.check_param_files(list(sys.argv if args is None else args), SimConfig, NODE_NAME)
+    except ConfigError as exc:
+        print(f"msl-sim: {exc}", file=sys.stderr)
+        return EXIT_INVALID_INPUT
     rclpy.init(args=args)
     node: SimNode | None = None
     code = 0
