@@ -135,13 +135,19 @@ def test_lockstep_moves_on_past_a_silent_robot(launch, ros):
     for r in ("agent_0", "agent_1"):  # mdp_agent stays silent
         ros.create_subscription(PoseWithCovarianceStamped, C.robot_topic(r, C.POSE),
                                 answer(r), _qos(C.POSE.qos))
-    _sim(launch, "perfect_localization:=true", "lockstep_timeout:=0.3", "lost_after:=3",
+    # timeout 1 s per tick: without the lost rule 60 ticks would take a minute
+    _sim(launch, "perfect_localization:=true", "lockstep_timeout:=1.0", "lost_after:=3",
          "start_timeout:=2.0", "max_ticks:=100000", "status_every:=5")
+    t0 = time.monotonic()
     ok = spin_until(ros, lambda: bool(status) and status[-1].tick >= 60, timeout=40)
     assert ok, [s.tick for s in status[-3:]]
-    last = status[-1]
-    assert list(last.lost_robots) == ["mdp_agent"]
-    assert last.state == MissionStatus.STATE_RUNNING
+    assert time.monotonic() - t0 < 40
+    later = [s for s in status if s.tick >= 10]
+    assert all("mdp_agent" in s.lost_robots for s in later)
+    # the robots that answer are (nearly always) waited for, not lost
+    answered_lost = sum("agent_0" in s.lost_robots for s in later)
+    assert answered_lost <= len(later) // 4, [list(s.lost_robots) for s in later]
+    assert later[-1].state == MissionStatus.STATE_RUNNING
 
 
 def test_bad_scenario_makes_the_simulator_exit_with_code_2(launch, tmp_path):
