@@ -56,12 +56,18 @@ def test_pose_converges_to_within_one_cell_of_ground_truth(launch, ros):
     robots = "[" + ", ".join(ROBOTS) + "]"
     loc = launch(["localization-node", "--ros-args", "-p", f"robots:={robots}",
                   "-p", "use_sim_time:=true"], name="localization")
-    drv = launch(["scripted-driver", "--ros-args", "-p", f"robots:={robots}",
-                  "-p", "use_sim_time:=true"], name="driver")
     sim = launch(["msl-sim", "--ros-args", "-p", "scenario:=walls_30x20",
                   "-p", "perfect_localization:=false", "-p", "mode:=lockstep",
                   "-p", "write_report:=false", "-p", "start_timeout:=30.0",
                   "-p", "lockstep_timeout:=2.0", "-p", "max_ticks:=100000"], name="sim")
+    # The simulator starts ticking once the driver's cmd_vel publishers appear, and the
+    # chain runs at ~100 ticks/s: make sure this test already reads the simulator's
+    # topics (discovery takes a moment) before the driver gives the go.
+    gt_topics = [C.robot_topic(r, C.GROUND_TRUTH) for r in ROBOTS]
+    assert spin_until(ros, lambda: all(ros.count_publishers(t) for t in gt_topics), timeout=30)
+    spin_until(ros, lambda: False, timeout=1.0)
+    drv = launch(["scripted-driver", "--ros-args", "-p", f"robots:={robots}",
+                  "-p", "use_sim_time:=true"], name="driver")
     horizon_ns = int(OBSERVE_UNTIL_S * 1e9)
 
     def done() -> bool:
@@ -75,7 +81,8 @@ def test_pose_converges_to_within_one_cell_of_ground_truth(launch, ros):
     for r in ROBOTS:
         # every pose carries the stamp of a tick of the simulator (the reading's stamp)
         matched = sorted(s for s in poses[r] if s in truth[r] and s <= horizon_ns)
-        assert len(matched) >= 0.9 * len([s for s in poses[r] if s <= horizon_ns]), r + logs
+        assert len(matched) >= 0.9 * len([s for s in poses[r] if s <= horizon_ns]), (
+            r, len(truth[r]), sorted(truth[r])[:3], sorted(poses[r])[:3], logs)
         assert len(matched) > 50, (r, len(matched))
         late = [s for s in matched if s >= CONVERGE_BY_S * 1e9]
         errors = [math.dist(poses[r][s], truth[r][s]) for s in late]
