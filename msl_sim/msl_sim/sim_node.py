@@ -368,7 +368,9 @@ class SimNode(Node):
                 self.get_logger().warning(
                     f"{self.robots[r]} silent for {self.silent[r]} ticks: marked lost")
         res = self.sim.step(cmd[None])
-        self._last_exec = np.where(res.moved[0][:, None], cmd, [0.0, 1.0] * cmd)
+        # executed (v, w): the clamped command, without translation where it was aborted
+        applied = res.applied_cmd[0]
+        self._last_exec = np.where(res.moved[0][:, None], applied, [0.0, 1.0] * applied)
         self.tick += 1
         self.referee.observe_tick(self.tick, self.tick * self.dt, self.sim.pose[0])
         self.answered[:] = False
