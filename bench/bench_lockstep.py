@@ -32,6 +32,7 @@ from pathlib import Path
 import yaml
 
 HERE = Path(__file__).resolve().parent
+NICE: list[str] = []  # set by --nice-recorder (default 19, as msl-mission runs it)
 ROOT = HERE.parent
 
 
@@ -82,7 +83,8 @@ def lockstep(robots: int, ticks: int, record: bool, domain: int, tmp: Path) -> d
     procs = []
     rec = None
     if record:
-        rec = subprocess.Popen(["msl-bag", "record", "-o", str(out / "bag"), "--use-sim-time"],
+        rec = subprocess.Popen([*NICE, "msl-bag", "record", "-o", str(out / "bag"),
+                                "--use-sim-time"],
                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
         time.sleep(1.0)
     procs.append(subprocess.Popen(
@@ -120,7 +122,11 @@ def main() -> int:
     ap.add_argument("--robots", type=int, nargs="+", default=[1, 3, 8])
     ap.add_argument("--pings", type=int, default=3000)
     ap.add_argument("--no-record", dest="record", action="store_false")
+    ap.add_argument("--nice-recorder", type=int, default=19,
+                    help="run the recorder under `nice -n N` (it has deep queues and can lag)")
     args = ap.parse_args()
+    if args.nice_recorder:
+        NICE[:] = ["nice", "-n", str(args.nice_recorder)]
     domain = 150 + os.getpid() % 50
     rt = pingpong(args.pings, domain)
     print(f"raw rclpy round trip (2 processes): {rt:8.0f} round trips/s")

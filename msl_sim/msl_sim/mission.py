@@ -66,7 +66,10 @@ def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) 
     procs: list[ProcSpec] = []
     perfect = args.localization == "perfect"
     if args.record:
-        procs.append(ProcSpec("recorder", ["msl-bag", "record", "-o", str(out / "bag"),
+        # niced: the recorder has deep queues and may lag a little; the lockstep chain
+        # (simulator -> controllers) may not (3 robots: 144 -> 211 ticks/s, no loss)
+        procs.append(ProcSpec("recorder", ["nice", "-n", "19", "msl-bag", "record",
+                                           "-o", str(out / "bag"),
                                            "--use-sim-time", *args.record_args.split()],
                               stop_order=3))
     sim_params: dict[str, object] = {
