@@ -160,6 +160,28 @@ def _random_free_poses(world: Any, n: int, rng: np.random.Generator) -> np.ndarr
     return np.column_stack([xy, rng.uniform(-np.pi, np.pi, n)])
 
 
+def _trajectories(world: Any, setting: Setting, truth: np.ndarray, delta: np.ndarray,
+                  values: np.ndarray, kidnap_tick: int | None) -> Trajectories:
+    """Bundle simulated (T, 3) / (T, 3) / (T, B) arrays per trajectory with the world's
+    map and beacon model."""
+    scn = world.scenario
+    return Trajectories(
+        setting=setting,
+        grid_map=GridMap(world.grid, world.resolution),
+        dt=world.dt,
+        truth=truth,
+        odom_delta=delta,
+        values=values,
+        beacon_xy=np.array(world.beacon_xy),
+        model=scn.beacons.model,
+        std=scn.beacons.noise_std,
+        reference=scn.beacons.reference,
+        outlier_prob=scn.beacons.outlier_prob,
+        max_range=world.beacon_max_range,
+        kidnap_tick=kidnap_tick,
+    )
+
+
 def simulate(setting: Setting, n_traj: int, seed: int) -> Trajectories:
     """Drive ``n_traj`` robots (one per world of a BatchSim) with a wander controller."""
     from msl_sim.batch import BatchSim
@@ -200,22 +222,7 @@ def simulate(setting: Setting, n_traj: int, seed: int) -> Trajectories:
         truth[:, k] = sim.pose[:, 0]
         delta[:, k] = res.odom_delta[:, 0]
         values[:, k] = sim.sense_beacons()[:, 0]
-    scn = world.scenario
-    return Trajectories(
-        setting=setting,
-        grid_map=GridMap(world.grid, world.resolution),
-        dt=world.dt,
-        truth=truth,
-        odom_delta=delta,
-        values=values,
-        beacon_xy=np.array(world.beacon_xy),
-        model=scn.beacons.model,
-        std=scn.beacons.noise_std,
-        reference=scn.beacons.reference,
-        outlier_prob=scn.beacons.outlier_prob,
-        max_range=world.beacon_max_range,
-        kidnap_tick=kidnap_tick,
-    )
+    return _trajectories(world, setting, truth, delta, values, kidnap_tick)
 
 
 def simulate_route(
@@ -250,23 +257,9 @@ def simulate_route(
         truth.append(sim.pose[0, 0].copy())
         delta.append(res.odom_delta[0, 0])
         values.append(sim.sense_beacons()[0, 0])
-    scn = world.scenario
-    n = len(truth)
-    return Trajectories(
-        setting=dataclasses.replace(setting, ticks=n, kidnap=False),
-        grid_map=GridMap(world.grid, world.resolution),
-        dt=world.dt,
-        truth=np.array(truth)[None],
-        odom_delta=np.array(delta)[None],
-        values=np.array(values)[None],
-        beacon_xy=np.array(world.beacon_xy),
-        model=scn.beacons.model,
-        std=scn.beacons.noise_std,
-        reference=scn.beacons.reference,
-        outlier_prob=scn.beacons.outlier_prob,
-        max_range=world.beacon_max_range,
-        kidnap_tick=None,
-    )
+    return _trajectories(world, dataclasses.replace(setting, ticks=len(truth), kidnap=False),
+                         np.array(truth)[None], np.array(delta)[None], np.array(values)[None],
+                         None)
 
 
 def crb_rms(tr: Trajectories, w: int) -> float:

@@ -118,6 +118,18 @@ def hypervolume_2d(f: np.ndarray, ref: np.ndarray | tuple[float, float]) -> floa
     return float(np.sum(widths * (ref[1] - f2)))
 
 
+def _mate_pairs(parents: np.ndarray,
+                cross: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+                ) -> np.ndarray:
+    """Cross parents (n, d) pairwise (0 with 1, 2 with 3, ...) into n children; an odd
+    last parent is passed through unchanged."""
+    n = parents.shape[0]
+    p1, p2 = parents[0::2], parents[1::2]
+    k = min(p1.shape[0], p2.shape[0])
+    c1, c2 = cross(p1[:k], p2[:k])
+    return np.concatenate([c1, c2, parents[2 * k :]], axis=0)[:n]
+
+
 @dataclass(frozen=True)
 class SBXPolynomial:
     """SBX crossover (η = 15, p = 0.9) then polynomial mutation (η = 20, p = 1/d)."""
@@ -128,11 +140,8 @@ class SBXPolynomial:
     def __call__(
         self, parents: np.ndarray, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator
     ) -> np.ndarray:
-        n = parents.shape[0]
-        p1, p2 = parents[0::2], parents[1::2]
-        k = min(p1.shape[0], p2.shape[0])
-        c1, c2 = self.crossover.cross_bounded(p1[:k], p2[:k], lower, upper, rng)
-        kids = np.concatenate([c1, c2, parents[2 * k :]], axis=0)[:n]
+        kids = _mate_pairs(
+            parents, lambda a, b: self.crossover.cross_bounded(a, b, lower, upper, rng))
         return self.mutation(kids, lower, upper, rng)
 
 
@@ -147,11 +156,7 @@ class GAVariation:
     def __call__(
         self, parents: np.ndarray, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator
     ) -> np.ndarray:
-        n = parents.shape[0]
-        p1, p2 = parents[0::2], parents[1::2]
-        k = min(p1.shape[0], p2.shape[0])
-        c1, c2 = self.crossover(p1[:k], p2[:k], rng)
-        kids = np.concatenate([c1, c2, parents[2 * k :]], axis=0)[:n]
+        kids = _mate_pairs(parents, lambda a, b: self.crossover(a, b, rng))
         return np.clip(self.mutation(kids, lower, upper, rng), lower, upper)
 
 
