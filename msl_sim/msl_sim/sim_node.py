@@ -275,7 +275,8 @@ class SimNode(Node):
         pose = sim.pose[0]
         odom = sim.odom[0]
         self.truth_by_stamp[self.t_ns] = pose.copy()
-        self.truth_by_stamp.pop(self.t_ns - 60 * int(self.dt * 1e9), None)
+        if len(self.truth_by_stamp) > 60:  # keep the last 60 ticks (dicts keep insertion order)
+            del self.truth_by_stamp[next(iter(self.truth_by_stamp))]
         for r in range(len(self.robots)):
             p, m = self.pubs[r], self._msgs[r]
             o = m["odom"]
