@@ -152,10 +152,15 @@ def test_report_makes_the_robot_drive_around_the_wall_confirm_once_and_go_idle(
     assert any(v > 0 for _, v, _ in probe.cmds[:n_cmds])
     after = probe.cmds[n_cmds + 1:]
     assert len(after) >= 30 and all(v == 0.0 and w == 0.0 for _, v, w in after)
-    # every pose was answered with a command carrying its stamp (lockstep)
+    # every pose was answered with a command carrying its stamp (lockstep). The sim
+    # starts once the agent's cmd_vel publisher exists; the probe's own subscription
+    # may match it a few hundred ticks later, so count from the first command seen.
     answered = {s for s, _, _ in probe.cmds}
-    missing = [s for s in probe.pose_stamps[:-3] if s not in answered]
-    assert not missing, f"{len(missing)} poses unanswered"
+    first = probe.cmds[0][0]
+    seen = [s for s in probe.pose_stamps[:-3] if s >= first]
+    missing = [s for s in seen if s not in answered]
+    assert len(seen) >= len(after) and not missing, \
+        f"{len(missing)} of {len(seen)} poses since {first} ns unanswered"
     # the plan went over the wall's top and an empty plan followed the arrival
     driving = [p for p in probe.plans if p]
     assert driving and max(y for _, y in driving[0]) > 5.0
