@@ -1,12 +1,10 @@
 """Fixtures for topic-level tests: real node processes on a private ROS domain.
 
 Every test gets its own ``ROS_DOMAIN_ID`` and
-``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. The id is claimed with an exclusive
-``flock`` on a per-id lock file in the temp directory and held until the test's
-processes are stopped, so parallel test runs on one machine (two checkouts, CI next
-to a developer) never share a domain; consecutive tests of one run get different ids
-too. The lock files are shared with every run on the machine; the OS releases a
-lock when its holder dies, so a crashed run leaves nothing to clean up.
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``. The id is claimed with
+:func:`msl_sim.domains.claim_domain` (a ``flock`` per id, shared with every
+test run and mission on the machine) and held until the test's processes are
+stopped, so parallel runs never share a domain.
 
 ``launch`` starts a command with that environment and stops it (SIGINT, then
 SIGKILL) at teardown; ``ros`` gives an rclpy node in the test process on the same
@@ -15,13 +13,10 @@ domain.
 
 from __future__ import annotations
 
-import fcntl
-import itertools
 import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -29,43 +24,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-_counter = itertools.count()
-
-
-_LOCK_DIR = Path(tempfile.gettempdir()) / "msl-ros-domain-locks"
-_N_DOMAINS = 200  # ids 1..200; ids above 232 are invalid for Fast DDS, 0 is the default
-
-
-def _claim_domain(start: int | None = None) -> tuple[int, int]:
-    """Claim a free domain id in 1..200; returns (id, fd of the held lock file).
-
-    Starts at an offset that depends on the process id and a counter (so runs and
-    consecutive tests spread out), or at id ``start + 1`` when given, and takes the
-    first id whose lock is free.
-    """
-    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    if start is None:
-        start = (os.getpid() * 37 + next(_counter) * 11) % _N_DOMAINS
-    for k in range(_N_DOMAINS):
-        dom = 1 + (start + k) % _N_DOMAINS
-        fd = os.open(_LOCK_DIR / f"{dom}.lock", os.O_RDWR | os.O_CREAT, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            continue
-        return dom, fd
-    raise RuntimeError(f"all {_N_DOMAINS} ROS domain ids are claimed (locks in {_LOCK_DIR})")
 
 
 @pytest.fixture
 def ros_domain() -> Iterator[int]:
     """A private ROS domain id for this test, held until its processes are stopped."""
-    dom, fd = _claim_domain()
-    try:
-        yield dom
-    finally:
-        os.close(fd)  # releases the flock
+    from msl_sim.domains import claim_domain
+
+    with claim_domain() as claim:
+        yield claim.domain_id
 
 
 @pytest.fixture

@@ -26,6 +26,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from msl_sim.domains import DomainClaim, claim_domain
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError
 from msl_sim.scenario import Scenario, find_scenario, load_scenario
 
@@ -205,7 +206,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--record-args", default="",
                     help="extra arguments for msl-bag record, e.g. \"--compression zstd\"")
     ap.add_argument("--domain-id", type=int, default=None,
-                    help="ROS_DOMAIN_ID (default: from the environment, else derived from pid)")
+                    help="ROS_DOMAIN_ID (default: ROS_DOMAIN_ID from the environment when set "
+                         "and not 0, else a free id claimed for the run, see msl_sim.domains)")
     ap.add_argument("--wall-limit", type=float, default=1800.0,
                     help="stop after this many wall seconds (default 1800)")
     args = ap.parse_args(argv)
@@ -220,13 +222,19 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    claim: DomainClaim | None = None
     if args.domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(args.domain_id)
-    elif "ROS_DOMAIN_ID" not in os.environ or os.environ["ROS_DOMAIN_ID"] == "0":
-        env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 200)
-    procs = plan(scn, str(path), args, out)
-    print(f"msl-mission: {scn.summary()} -> {out} (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']})")
-    code = run(procs, out, env, args.wall_limit)
+    elif os.environ.get("ROS_DOMAIN_ID", "0") in ("", "0"):
+        claim = claim_domain()  # held for the run: parallel missions and tests never mix
+        env["ROS_DOMAIN_ID"] = str(claim.domain_id)
+    try:
+        procs = plan(scn, str(path), args, out)
+        print(f"msl-mission: {scn.summary()} -> {out} (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']})")
+        code = run(procs, out, env, args.wall_limit)
+    finally:
+        if claim is not None:
+            claim.release()
     print(_summary(out))
     return code
 
