@@ -262,6 +262,17 @@ def _check_start(mdp: GridMDP, start: int | None) -> None:
         raise MdpConfigError("start", f"state {start} outside [0, {mdp.n_states})")
 
 
+def _prepare(
+    mdp: GridMDP, tol: float, max_sweeps: int, start: int | None
+) -> tuple[Reachability, _Compact]:
+    """What every solver does first: validate the run, then reachability and the
+    compact state order."""
+    _validate_run(tol, max_sweeps)
+    _check_start(mdp, start)
+    reach = reachability(mdp)
+    return reach, _compact(mdp, reach)
+
+
 class _SweepKernel:
     """One Jacobi sweep over the updated states with whole-array operations.
 
@@ -358,10 +369,7 @@ def value_iteration(
         MdpConfigError: bad ``tol``, ``max_sweeps``, ``start`` or ``init``.
     """
     t0 = time.perf_counter()
-    _validate_run(tol, max_sweeps)
-    _check_start(mdp, start)
-    reach = reachability(mdp)
-    c = _compact(mdp, reach)
+    reach, c = _prepare(mdp, tol, max_sweeps, start)
     na = c.active.size
     v = _init_values(mdp, c, init, dtype)
     v_next = v.copy()
@@ -411,10 +419,7 @@ def value_iteration_sparse(
     """Value iteration with a ``scipy.sparse`` (A·S, S) transition matrix (same sweeps
     as :func:`value_iteration`; a reference formulation for the benchmark)."""
     t0 = time.perf_counter()
-    _validate_run(tol, max_sweeps)
-    _check_start(mdp, start)
-    reach = reachability(mdp)
-    c = _compact(mdp, reach)
+    reach, c = _prepare(mdp, tol, max_sweeps, start)
     na = c.active.size
     a_count = mdp.n_actions
     op = sparse_backup_operator(mdp, c)
@@ -447,10 +452,7 @@ def value_iteration_naive(
     Same (Jacobi) sweeps as :func:`value_iteration`; deliberately unvectorised.
     """
     t0 = time.perf_counter()
-    _validate_run(tol, max_sweeps)
-    _check_start(mdp, start)
-    reach = reachability(mdp)
-    c = _compact(mdp, reach)
+    reach, c = _prepare(mdp, tol, max_sweeps, start)
     na = c.active.size
     succ = c.succ.T.tolist()  # per state: list of D successors
     gamma = mdp.gamma
