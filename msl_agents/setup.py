@@ -9,6 +9,7 @@ PACKAGE = "msl_agents"
 # Console scripts: one line per entry point, "name = module:function".
 ENTRY_POINTS: list[str] = [
     "msl-optbench = msl_agents.optbench:main",
+    "scripted-driver = msl_agents.scripted_driver:main",
 ]
 
 setup(

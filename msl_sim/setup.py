@@ -9,7 +9,6 @@ PACKAGE = "msl_sim"
 # Console scripts: one line per entry point, "name = module:function".
 ENTRY_POINTS: list[str] = [
     "msl-sim = msl_sim.sim_node:main",
-    "scripted-driver = msl_sim.scripted_driver:main",
     "msl-mission = msl_sim.mission:main",
     "msl-scenario = msl_sim.scenario_cli:main",
     "msl-bag = msl_sim.bag.cli:main",

@@ -79,6 +79,12 @@ base_paths=()
 for p in "${PACKAGES[@]}"; do base_paths+=("$ROOT/$p"); done
 if [ "${#changed[@]}" -gt 0 ]; then
   log "building: ${changed[*]}"
+  # --symlink-install leaves links to files that were moved or deleted since the
+  # last build; setuptools refuses to copy them, so drop the dangling ones.
+  for p in "${changed[@]}"; do
+    [ -d "$WS/build/$p" ] && find "$WS/build/$p" -xtype l -delete
+    [ -d "$WS/install/$p" ] && find "$WS/install/$p" -xtype l -delete
+  done
   (cd "$WS" && colcon --log-base "$WS/log" build \
       --base-paths "${base_paths[@]}" --build-base "$WS/build" --install-base "$WS/install" \
       --symlink-install --packages-select "${changed[@]}" \

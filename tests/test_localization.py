@@ -24,7 +24,7 @@ OBSERVE_UNTIL_S = 12.0
 
 
 def _qos(spec):
-    from msl_sim.ros_common import qos
+    from msl_runtime.ros_common import qos
 
     return qos(spec)
 
@@ -38,7 +38,7 @@ def test_pose_converges_to_within_one_cell_of_ground_truth(launch, ros):
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from nav_msgs.msg import Odometry
 
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     truth: dict[str, dict[int, tuple[float, float]]] = {r: {} for r in ROBOTS}
     poses: dict[str, dict[int, tuple[float, float]]] = {r: {} for r in ROBOTS}
@@ -96,7 +96,7 @@ def test_pose_converges_to_within_one_cell_of_ground_truth(launch, ros):
 
 def _beacons(values, stamp_s: float, model: int = 0, n: int = 4):
     from msl_interfaces.msg import BeaconRanges
-    from msl_sim.ros_common import to_time_msg
+    from msl_runtime.ros_common import to_time_msg
 
     m = BeaconRanges()
     m.header.stamp = to_time_msg(stamp_s)
@@ -121,9 +121,10 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
     from nav_msgs.msg import OccupancyGrid, Odometry
 
     from msl_interfaces.msg import BeaconRanges
-    from msl_sim import contract as C
-    from msl_sim.msgconv import GridMap, grid_to_msg
-    from msl_sim.ros_common import to_time_msg
+    from msl_runtime import contract as C
+    from msl_runtime.grid import GridMap
+    from msl_runtime.msgconv import grid_to_msg
+    from msl_runtime.ros_common import to_time_msg
 
     got: list[PoseWithCovarianceStamped] = []
     ros.create_subscription(PoseWithCovarianceStamped, "/agent_0/pose", got.append,
@@ -225,8 +226,9 @@ def test_initialpose_reinitialises_around_the_given_pose(launch, ros):
     from nav_msgs.msg import OccupancyGrid
 
     from msl_interfaces.msg import BeaconRanges
-    from msl_sim import contract as C
-    from msl_sim.msgconv import GridMap, grid_to_msg, set_pose
+    from msl_runtime import contract as C
+    from msl_runtime.grid import GridMap
+    from msl_runtime.msgconv import grid_to_msg, set_pose
 
     got: list[PoseWithCovarianceStamped] = []
     ros.create_subscription(PoseWithCovarianceStamped, "/agent_0/pose", got.append,

@@ -66,8 +66,8 @@ class Probe:
         from nav_msgs.msg import Odometry, Path
 
         from msl_interfaces.msg import SourceReport
-        from msl_sim import contract as C
-        from msl_sim.ros_common import qos, stamp_ns
+        from msl_runtime import contract as C
+        from msl_runtime.ros_common import qos, stamp_ns
 
         self.ros = ros
         self.confirmed: list = []

@@ -25,7 +25,7 @@ def _sim(launch, *params: str, name: str = "msl-sim"):
 
 
 def _qos(spec):
-    from msl_sim.ros_common import qos
+    from msl_runtime.ros_common import qos
 
     return qos(spec)
 
@@ -34,7 +34,7 @@ def test_readings_arrive_for_every_robot(launch, ros):
     from nav_msgs.msg import Odometry
 
     from msl_interfaces.msg import BeaconRanges, GradientReading
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     counts: dict[str, int] = {}
 
@@ -59,7 +59,7 @@ def test_cmd_vel_moves_the_robot_and_lockstep_waits_for_a_slow_robot(launch, ros
     from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
     from nav_msgs.msg import Odometry
 
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     truth: list[tuple[float, float, float]] = []  # (t, x, y) of agent_0
     pending: list[PoseWithCovarianceStamped] = []
@@ -117,7 +117,7 @@ def test_lockstep_moves_on_past_a_silent_robot(launch, ros):
     from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 
     from msl_interfaces.msg import MissionStatus
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     status: list[MissionStatus] = []
     ros.create_subscription(MissionStatus, C.MISSION_STATUS.name, status.append,
@@ -170,7 +170,7 @@ def test_confirmations_attenuate_sources_and_end_the_mission_with_a_report(launc
     from visualization_msgs.msg import MarkerArray
 
     from msl_interfaces.msg import MissionStatus, SourceReport
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     status: list[MissionStatus] = []
     markers: list[MarkerArray] = []
@@ -218,7 +218,7 @@ def test_realtime_mode_steps_at_wall_rate_and_latest_command_wins(launch, ros):
     from nav_msgs.msg import Odometry
     from rosgraph_msgs.msg import Clock
 
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     clocks: list[float] = []
     truth: list[float] = []
@@ -253,7 +253,7 @@ def test_malformed_messages_are_dropped_and_sigterm_still_writes_the_report(laun
     from geometry_msgs.msg import TwistStamped
 
     from msl_interfaces.msg import MissionStatus, SourceReport
-    from msl_sim import contract as C
+    from msl_runtime import contract as C
 
     status: list[MissionStatus] = []
     ros.create_subscription(MissionStatus, C.MISSION_STATUS.name, status.append,

@@ -48,16 +48,16 @@ from msl_localization.models import BeaconReading, GridMap, MeasurementModel, Mo
 from msl_localization.models import odom_increment as _increment
 from msl_localization.ros_convert import (
     fill_pose_msg,
-    grid_from_msg,
     initial_pose_from_msg,
     particles_msg,
     pose_from_odom,
     reading_from_msg,
 )
-from msl_sim import contract as C
-from msl_sim import params as P
-from msl_sim.errors import ParameterError
-from msl_sim.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
+from msl_runtime import contract as C
+from msl_runtime import params as P
+from msl_runtime.errors import MapError, ParameterError
+from msl_runtime.msgconv import grid_from_msg
+from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
 
 NODE_NAME = "localization"
 
@@ -228,17 +228,10 @@ class LocalizationNode(Node):
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:
             gm = grid_from_msg(msg)
-        except MeasurementError as exc:
+        except MapError as exc:
             self._warn("map", f"dropping malformed /map: {exc}")
             return
-        same = (
-            self.map is not None
-            and gm.grid.shape == self.map.grid.shape
-            and np.array_equal(gm.grid, self.map.grid)
-            and gm.resolution == self.map.resolution
-            and gm.origin == self.map.origin
-        )
-        if same:
+        if gm.same_as(self.map):
             return
         self.map = gm
         for robot in self.robots.values():

@@ -234,8 +234,8 @@ def simulate_route(
 ) -> Trajectories:
     """One trajectory routed from ``start`` to ``goal`` (Figs. 6.8–6.15: upper left to
     lower right), driven on ground truth by the project's waypoint follower."""
+    from msl_runtime.waypoints import FollowerConfig, GridRouter, WaypointFollower
     from msl_sim.batch import BatchSim
-    from msl_sim.driver_core import FollowerConfig, GridRouter, WaypointFollower
 
     world = load_world(setting)
     sim = BatchSim(world, n_worlds=1, n_robots=1, rng=np.random.default_rng([seed, 2]))

@@ -4,12 +4,9 @@ State of a particle: ``(x, y, yaw)`` in the map frame (metres, radians, REP 103:
 x east, y north, yaw counter-clockwise from east). Every function is vectorised
 over particles: arrays of particles have shape ``(N, 3)``.
 
-* :class:`GridMap` — the occupancy grid the filter knows (same convention as
-  ``nav_msgs/OccupancyGrid`` and ``msl_sim.world.World``): a bool array
-  ``(rows, cols)``, True = obstacle, row 0 is the southern-most row, cell
-  ``(c, r)`` covers ``[x0 + c·res, x0 + (c+1)·res) × [y0 + r·res, y0 + (r+1)·res)``.
-  A particle inside an obstacle or off the map gets weight zero (log-weight
-  ``-inf``).
+* the map is :class:`msl_runtime.grid.GridMap` (re-exported here), the stack's
+  one occupancy-grid type: a particle inside an obstacle or off the map gets
+  weight zero (log-weight ``-inf``).
 * :func:`sample_motion` — odometry motion model: the body-frame odometry
   increment ``(dx, dy, dyaw)`` is perturbed with noise proportional to the
   motion (Thrun et al., *Probabilistic Robotics*, §5.4) plus a world-frame
@@ -33,153 +30,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from msl_localization.errors import FilterConfigError, MeasurementError
+from msl_runtime.geometry import wrap_angle as wrap_angle  # re-exported
+from msl_runtime.grid import GridMap as GridMap  # re-exported: the filters' map type
 
 FloatArray = NDArray[np.float64]
 
 LOG_SQRT_2PI = 0.5 * math.log(2.0 * math.pi)
 TWO_PI = 2.0 * math.pi
-
-
-def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
-    """Wrap angles (rad, any shape) to ``[-pi, pi]``."""
-    a = np.asarray(a, dtype=float)
-    return a - TWO_PI * np.rint(a * (1.0 / TWO_PI))
-
-
-# --------------------------------------------------------------------------- map
-
-
-class GridMap:
-    """Occupancy grid known to the filter (read-only).
-
-    Parameters
-    ----------
-    grid:
-        ``(rows, cols)`` bool, True = obstacle; row 0 is the southern-most row.
-    resolution:
-        Cell size, metres (> 0).
-    origin:
-        Map-frame position (m) of the lower-left corner of cell (0, 0).
-    """
-
-    def __init__(
-        self, grid: ArrayLike, resolution: float, origin: tuple[float, float] = (0.0, 0.0)
-    ) -> None:
-        g = np.array(grid, dtype=bool, copy=True)
-        if g.ndim != 2 or g.shape[0] < 1 or g.shape[1] < 1:
-            raise FilterConfigError("map.grid", f"must be a non-empty 2-D array, got {g.shape}")
-        if not (math.isfinite(resolution) and resolution > 0.0):
-            raise FilterConfigError("map.resolution", f"must be > 0, got {resolution}")
-        if len(origin) != 2 or not all(math.isfinite(float(o)) for o in origin):
-            raise FilterConfigError("map.origin", f"must be two finite numbers, got {origin}")
-        g.setflags(write=False)
-        self.grid: NDArray[np.bool_] = g
-        # Free-cell lookup with a one-cell obstacle border, flattened, so that
-        # off-map positions need no branch: index clip(cell, -1, n) + 1.
-        self._free_padded = np.pad(~g, 1, constant_values=False).ravel()
-        self.resolution = float(resolution)
-        self.origin = (float(origin[0]), float(origin[1]))
-        self.rows, self.cols = g.shape
-        self._origin2 = np.array(self.origin)
-        self._hi2 = np.array([float(self.cols), float(self.rows)])
-        # Flat indices (r * cols + c) of the free cells, for uniform sampling.
-        self._free_flat = np.flatnonzero(~g.ravel())
-        if self._free_flat.size == 0:
-            raise FilterConfigError("map.grid", "has no free cell")
-
-    @classmethod
-    def from_occupancy(
-        cls,
-        data: ArrayLike,
-        width: int,
-        height: int,
-        resolution: float,
-        origin: tuple[float, float] = (0.0, 0.0),
-        threshold: int = 50,
-    ) -> GridMap:
-        """Build from ``nav_msgs/OccupancyGrid`` data (row-major from the origin cell).
-
-        Cells with a value ``>= threshold`` (obstacle) or ``< 0`` (unknown) are
-        treated as not free: the filter never believes in a cell it has no
-        evidence is free.
-        """
-        d = np.asarray(data, dtype=np.int16)
-        if d.size != width * height:
-            raise FilterConfigError(
-                "map.data", f"has {d.size} cells, expected width*height = {width * height}"
-            )
-        grid = d.reshape(height, width)
-        return cls((grid >= threshold) | (grid < 0), resolution, origin)
-
-    @property
-    def width(self) -> float:
-        """Map width, metres."""
-        return self.cols * self.resolution
-
-    @property
-    def height(self) -> float:
-        """Map height, metres."""
-        return self.rows * self.resolution
-
-    @property
-    def diagonal(self) -> float:
-        """Length of the map's diagonal, metres (default outlier range)."""
-        return math.hypot(self.width, self.height)
-
-    @property
-    def free_fraction(self) -> float:
-        """Fraction of cells that are free."""
-        return self._free_flat.size / self.grid.size
-
-    def cell_of(self, xy: ArrayLike) -> NDArray[np.int64]:
-        """Cell ``(col, row)`` of positions ``(..., 2)`` m; ``-1, -1`` off the map."""
-        xy = np.asarray(xy, dtype=float)
-        c = np.floor((xy[..., 0] - self.origin[0]) / self.resolution)
-        r = np.floor((xy[..., 1] - self.origin[1]) / self.resolution)
-        inside = (c >= 0) & (c < self.cols) & (r >= 0) & (r < self.rows)
-        out = np.stack([c, r], axis=-1)
-        out = np.where(inside[..., None], np.nan_to_num(out, nan=-1.0), -1.0)
-        return out.astype(np.int64)
-
-    def is_free(self, xy: ArrayLike) -> NDArray[np.bool_]:
-        """``(...)`` bool: position ``(..., 2)`` lies in a free cell of the map.
-
-        Extra trailing columns (a yaw) are ignored. False off the map, in
-        obstacles and for non-finite positions.
-        """
-        xy = np.asarray(xy, dtype=float)
-        if xy.ndim == 2:  # the hot path: (N, 2) or (N, 3) particles
-            q = xy[:, :2].T
-            o, hi = self._origin2[:, None], self._hi2[:, None]
-        else:
-            q = np.moveaxis(xy[..., :2], -1, 0)  # (2, ...) view
-            col = (2,) + (1,) * (q.ndim - 1)
-            o, hi = self._origin2.reshape(col), self._hi2.reshape(col)
-        f = q - o
-        f *= 1.0 / self.resolution
-        # fmax/fmin send NaN and far-away values to the obstacle border.
-        np.fmax(f, -1.0, out=f)
-        np.fmin(f, hi, out=f)
-        np.floor(f, out=f)
-        flat = (f[1] * (self.cols + 2) + f[0]).astype(np.intp)
-        flat += self.cols + 3  # (r + 1)·(cols + 2) + (c + 1)
-        return self._free_padded[flat]
-
-    def sample_free(self, n: int, rng: np.random.Generator) -> FloatArray:
-        """``(n, 2)`` positions uniform over the free area (uniform cell, uniform in it)."""
-        flat = self._free_flat[rng.integers(0, self._free_flat.size, size=n)]
-        r, c = np.divmod(flat, self.cols)
-        u = rng.random((n, 2))
-        x = self.origin[0] + (c + u[:, 0]) * self.resolution
-        y = self.origin[1] + (r + u[:, 1]) * self.resolution
-        return np.stack([x, y], axis=-1)
-
-    def sample_free_poses(self, n: int, rng: np.random.Generator) -> FloatArray:
-        """``(n, 3)`` poses uniform over the free area with uniform yaw in ``[-pi, pi)``."""
-        out = np.empty((n, 3))
-        out[:, :2] = self.sample_free(n, rng)
-        out[:, 2] = rng.uniform(-np.pi, np.pi, size=n)
-        return out
 
 
 # ------------------------------------------------------------------------ motion

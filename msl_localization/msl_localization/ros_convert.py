@@ -12,14 +12,14 @@ import math
 
 import numpy as np
 from geometry_msgs.msg import Pose, PoseArray, PoseWithCovarianceStamped
-from nav_msgs.msg import OccupancyGrid, Odometry
+from nav_msgs.msg import Odometry
 
 from msl_interfaces.msg import BeaconRanges
 from msl_localization.errors import MeasurementError
 from msl_localization.filters import Estimate
-from msl_localization.models import RANGE, TDOA, BeaconReading, GridMap
-from msl_sim.contract import MAP_FRAME
-from msl_sim.msgconv import msg_to_values, pose_xyyaw, set_pose
+from msl_localization.models import RANGE, TDOA, BeaconReading
+from msl_runtime.contract import MAP_FRAME
+from msl_runtime.msgconv import pose_xyyaw, set_pose
 
 _MODELS = {BeaconRanges.MODEL_RANGE: RANGE, BeaconRanges.MODEL_TDOA: TDOA}
 # (x, y, yaw) rows/columns of the 6×6 (x, y, z, roll, pitch, yaw) covariance
@@ -99,29 +99,6 @@ def initial_pose_from_msg(
     if not np.any(cov):
         cov = np.asarray(default_cov, dtype=float)
     return pose, cov
-
-
-def grid_from_msg(msg: OccupancyGrid) -> GridMap:
-    """The filter's :class:`GridMap` of an OccupancyGrid (0 free, 100 obstacle).
-
-    Cells ``>= 50`` or unknown (``-1``) are not free. Rejected: wrong data
-    size, non-positive resolution, a rotated origin.
-    """
-    res = float(msg.info.resolution)
-    if not (math.isfinite(res) and res > 0):
-        raise MeasurementError(f"bad map resolution {res}")
-    o = msg.info.origin.orientation
-    if abs(o.x) > 1e-6 or abs(o.y) > 1e-6 or abs(o.z) > 1e-6:
-        raise MeasurementError("rotated map origins are not supported")
-    try:
-        vals = msg_to_values(msg)
-    except ValueError as exc:
-        raise MeasurementError(str(exc)) from None
-    grid = (vals >= 50) | (vals < 0)
-    if grid.all():
-        raise MeasurementError("map has no free cell")
-    origin = (float(msg.info.origin.position.x), float(msg.info.origin.position.y))
-    return GridMap(grid, res, origin)
 
 
 def fill_pose_msg(msg: PoseWithCovarianceStamped, est: Estimate) -> None:

@@ -7,10 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from msl_localization.errors import FilterConfigError, MeasurementError
+from msl_localization.errors import MeasurementError
 from msl_localization.models import (
     BeaconReading,
-    GridMap,
     MeasurementModel,
     MotionNoise,
     compose,
@@ -111,44 +110,6 @@ def test_outlier_floor_keeps_a_far_outlier_from_killing_the_truth() -> None:
 def test_malformed_reading_is_rejected(values: list[float], std: object, model: str) -> None:
     with pytest.raises(MeasurementError):
         BeaconReading.make(model, [[0, 0], [1, 0], [0, 1]], values, std)
-
-
-def grid_with_wall() -> GridMap:
-    grid = np.zeros((4, 5), dtype=bool)  # 4 rows (y), 5 cols (x)
-    grid[0, 2] = True  # cell (c=2, r=0): x in [2, 3), y in [0, 1) — the southern row
-    return GridMap(grid, 1.0)
-
-
-def test_map_cell_convention_row_zero_is_south() -> None:
-    m = grid_with_wall()
-    assert not m.is_free([2.5, 0.5])
-    assert m.is_free([2.5, 3.5])  # northern-most row of the same column is free
-    np.testing.assert_array_equal(
-        m.cell_of([[2.5, 0.5], [4.99, 3.99], [5.0, 1.0]]), [[2, 0], [4, 3], [-1, -1]]
-    )
-
-
-def test_off_map_and_non_finite_positions_are_not_free() -> None:
-    m = GridMap(np.zeros((3, 3), bool), 0.5, origin=(-1.0, 2.0))
-    xy = np.array([[-0.9, 2.1], [0.49, 3.49], [-1.01, 2.5], [0.0, 3.5], [np.nan, 2.5], [1e9, 3]])
-    np.testing.assert_array_equal(m.is_free(xy), [True, True, False, False, False, False])
-
-
-def test_occupancy_grid_unknown_cells_are_not_free() -> None:
-    m = GridMap.from_occupancy([0, 100, -1, 0, 0, 0], width=3, height=2, resolution=1.0)
-    np.testing.assert_array_equal(m.grid, [[False, True, True], [False, False, False]])
-    with pytest.raises(FilterConfigError, match="map.data"):
-        GridMap.from_occupancy([0, 0, 0], width=2, height=2, resolution=1.0)
-
-
-def test_uniform_samples_lie_in_free_cells() -> None:
-    m = grid_with_wall()
-    xy = m.sample_free(5000, np.random.default_rng(0))
-    assert m.is_free(xy).all()
-    # 19 free cells of 20: each free cell gets ~1/19 of the samples
-    counts = np.bincount(m.cell_of(xy)[:, 1] * 5 + m.cell_of(xy)[:, 0], minlength=20)
-    assert counts[2] == 0
-    assert counts[np.arange(20) != 2].min() > 5000 / 19 * 0.7
 
 
 def test_compose_and_odom_increment_are_inverse() -> None:

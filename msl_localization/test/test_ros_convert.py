@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from nav_msgs.msg import OccupancyGrid, Odometry
+from nav_msgs.msg import Odometry
 
 from msl_interfaces.msg import BeaconRanges
 from msl_localization.errors import MeasurementError, ParameterError
@@ -17,14 +17,13 @@ from msl_localization.filters import Estimate
 from msl_localization.localization_node import LocalizationConfig
 from msl_localization.ros_convert import (
     fill_pose_msg,
-    grid_from_msg,
     initial_pose_from_msg,
     particles_msg,
     pose_from_odom,
     reading_from_msg,
 )
-from msl_sim.msgconv import set_pose
-from msl_sim.params import from_mapping, yaml_defaults
+from msl_runtime.msgconv import set_pose
+from msl_runtime.params import from_mapping, yaml_defaults
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 
@@ -119,21 +118,6 @@ def test_initial_pose_uses_the_xy_yaw_block_or_the_default() -> None:
     m.header.frame_id = "odom"
     with pytest.raises(MeasurementError):
         initial_pose_from_msg(m, default)
-
-
-def test_occupancy_grid_to_map() -> None:
-    m = OccupancyGrid()
-    m.info.width, m.info.height, m.info.resolution = 3, 2, 0.5
-    m.info.origin.position.x = -1.0
-    m.info.origin.orientation.w = 1.0
-    m.data = [0, 100, -1, 0, 0, 0]
-    gm = grid_from_msg(m)
-    np.testing.assert_array_equal(gm.grid, [[False, True, True], [False, False, False]])
-    assert gm.origin == (-1.0, 0.0) and gm.resolution == 0.5
-    assert gm.is_free([[-0.9, 0.1]])[0] and not gm.is_free([[-0.4, 0.1]])[0]
-    m.data = [0, 0]
-    with pytest.raises(MeasurementError):
-        grid_from_msg(m)
 
 
 def test_pose_message_carries_the_estimate_and_covariance() -> None:

@@ -35,6 +35,8 @@ import numpy as np
 from msl_planner.errors import ParameterError
 from msl_planner.mdp import GridMDP, grid_mdp
 from msl_planner.value_iteration import ViResult, greedy_path, q_values, value_iteration
+from msl_runtime.geometry import wrap_scalar
+from msl_runtime.grid import GridMap
 
 
 @dataclass(frozen=True)
@@ -126,53 +128,6 @@ class AgentConfig:
         return self.thrust1 * self.thrust2_factor
 
 
-@dataclass(frozen=True, eq=False)
-class Grid:
-    """An occupancy grid for planning: ``occupied[row, col]``, row 0 south-most;
-    cell (c, r) covers [ox + c·res, ox + (c+1)·res) × [oy + r·res, oy + (r+1)·res)."""
-
-    occupied: np.ndarray
-    resolution: float
-    origin_x: float = 0.0
-    origin_y: float = 0.0
-
-    def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
-        """(row, col) of a point, None off the map or for non-finite input."""
-        if not (math.isfinite(x) and math.isfinite(y)):
-            return None
-        c = math.floor((x - self.origin_x) / self.resolution)
-        r = math.floor((y - self.origin_y) / self.resolution)
-        rows, cols = self.occupied.shape
-        if 0 <= r < rows and 0 <= c < cols:
-            return (r, c)
-        return None
-
-    def cells_of(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) int (row, col) of (N, 2) points; (-1, -1) off the map / non-finite."""
-        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        with np.errstate(invalid="ignore"):
-            c = np.floor((xy[:, 0] - self.origin_x) / self.resolution)
-            r = np.floor((xy[:, 1] - self.origin_y) / self.resolution)
-        rows, cols = self.occupied.shape
-        ok = np.isfinite(c) & np.isfinite(r) & (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
-        out = np.full((xy.shape[0], 2), -1, dtype=np.int64)
-        out[ok, 0] = r[ok].astype(np.int64)
-        out[ok, 1] = c[ok].astype(np.int64)
-        return out
-
-    def centre(self, row: int, col: int) -> tuple[float, float]:
-        """(x, y) m of a cell's centre."""
-        return (self.origin_x + (col + 0.5) * self.resolution,
-                self.origin_y + (row + 0.5) * self.resolution)
-
-    def same_as(self, other: Grid | None) -> bool:
-        """Same geometry and content."""
-        return (other is not None and self.occupied.shape == other.occupied.shape
-                and self.resolution == other.resolution and self.origin_x == other.origin_x
-                and self.origin_y == other.origin_y
-                and bool(np.array_equal(self.occupied, other.occupied)))
-
-
 @dataclass
 class Target:
     """A reported source the agent should visit.
@@ -198,7 +153,7 @@ class Target:
         return math.hypot(self.x - x, self.y - y)
 
 
-def check_report(grid: Grid | None, x: float, y: float) -> str | None:
+def check_report(grid: GridMap | None, x: float, y: float) -> str | None:
     """Why a reported position cannot be a target ("" reasons), or None if it is valid.
 
     Without a map only finiteness is checked (the rest is checked when served).
@@ -207,10 +162,10 @@ def check_report(grid: Grid | None, x: float, y: float) -> str | None:
         return "non-finite position"
     if grid is None:
         return None
-    cell = grid.cell_of(x, y)
+    cell = grid.cell_at(x, y)
     if cell is None:
         return "outside the map"
-    if grid.occupied[cell]:
+    if grid.grid[cell[1], cell[0]]:
         return "inside an obstacle"
     return None
 
@@ -272,9 +227,9 @@ class TargetQueue:
 class Plan:
     """A value-iteration plan to one target on one map."""
 
-    grid: Grid
+    grid: GridMap
     target: Target
-    goal_cell: tuple[int, int]
+    goal_cell: tuple[int, int]  # (row, col): the MDP's array index of the target's cell
     mdp: GridMDP
     result: ViResult
     map_version: int
@@ -289,10 +244,10 @@ class Plan:
 
     def state_at(self, x: float, y: float) -> int:
         """State of the cell containing (x, y); -1 off the map / in an obstacle."""
-        cell = self.grid.cell_of(x, y)
+        cell = self.grid.cell_at(x, y)
         if cell is None:
             return -1
-        return int(self.mdp.state_index[cell])
+        return int(self.mdp.state_index[cell[1], cell[0]])
 
     def usable(self, s: int) -> bool:
         """The state can reach the goal (a finite value)."""
@@ -304,7 +259,7 @@ class Plan:
         if self.usable(start):
             for s in greedy_path(self.mdp, self.result.policy, start):
                 r, c = self.mdp.cells[s]
-                pts.append(self.grid.centre(int(r), int(c)))
+                pts.append(self.grid.centre(int(c), int(r)))
         pts.append((self.target.x, self.target.y))
         return np.asarray(pts, dtype=np.float64)
 
@@ -332,23 +287,19 @@ class GridPlanner:
     def __init__(self, cfg: AgentConfig) -> None:
         self.cfg = cfg
 
-    def plan(self, grid: Grid, target: Target, map_version: int) -> Plan | str:
+    def plan(self, grid: GridMap, target: Target, map_version: int) -> Plan | str:
         """A :class:`Plan` to ``target`` on ``grid``, or why there is none (a string)."""
         why = check_report(grid, target.x, target.y)
         if why is not None:
             return f"target {why}"
-        goal = grid.cell_of(target.x, target.y)
-        assert goal is not None
-        mdp = grid_mdp(grid.occupied, [goal], connectivity=self.cfg.connectivity,
+        cell = grid.cell_at(target.x, target.y)
+        assert cell is not None
+        goal = (cell[1], cell[0])  # (row, col): the MDP indexes the grid array
+        mdp = grid_mdp(grid.grid, [goal], connectivity=self.cfg.connectivity,
                        p_intended=self.cfg.p_intended,
                        living_cost=self.cfg.living_cost * grid.resolution)
         res = value_iteration(mdp, tol=self.cfg.tol, max_sweeps=self.cfg.max_sweeps)
         return Plan(grid, target, goal, mdp, res, map_version)
-
-
-def wrap_angle(a: float) -> float:
-    """Angle in (-π, π]."""
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 def twist_towards(
@@ -367,7 +318,7 @@ def twist_towards(
     dx, dy = waypoint[0] - x, waypoint[1] - y
     if math.hypot(dx, dy) < 1e-9:
         return 0.0, 0.0
-    err = wrap_angle(math.atan2(dy, dx) - yaw)
+    err = wrap_scalar(math.atan2(dy, dx) - yaw)
     w_max = cfg.max_turn_rate
     w = max(-w_max, min(w_max, cfg.heading_gain * err))
     if abs(err) > cfg.turn_in_place:
@@ -404,7 +355,7 @@ class MdpAgentCore:
         self.cfg = cfg
         self.queue = TargetQueue(cfg.confirm_radius)
         self.planner = GridPlanner(cfg)
-        self.grid: Grid | None = None
+        self.grid: GridMap | None = None
         self.map_version = 0
         self.plan: Plan | None = None
         self.particles: np.ndarray | None = None  # (N, 2) m
@@ -413,7 +364,7 @@ class MdpAgentCore:
         self.replans = 0
 
     # ------------------------------------------------------------ inputs
-    def set_map(self, grid: Grid) -> bool:
+    def set_map(self, grid: GridMap) -> bool:
         """Use a new map; returns True when it differs from the current one (re-plan)."""
         if grid.same_as(self.grid):
             return False
@@ -493,10 +444,10 @@ class MdpAgentCore:
         """argmax_a of the mean Q over the particle cloud's usable cells; -1 if none."""
         if self.particles is None or t - self.particles_t > self.cfg.particles_max_age:
             return -1
-        cells = plan.grid.cells_of(self.particles)
+        cells = plan.grid.cell_of(self.particles)  # (N, 2) (col, row), -1 off the map
         ok = cells[:, 0] >= 0
         states = np.full(cells.shape[0], -1, dtype=np.int64)
-        states[ok] = plan.mdp.state_index[cells[ok, 0], cells[ok, 1]]
+        states[ok] = plan.mdp.state_index[cells[ok, 1], cells[ok, 0]]
         states = states[states >= 0]
         if states.size == 0:
             return -1
@@ -543,7 +494,7 @@ class MdpAgentCore:
             out.mode = "recover"
             out.events.append(("warn", "recover",
                                "pose estimate off the usable cells: heading to the nearest one"))
-            waypoint = plan.grid.centre(int(r), int(c))
+            waypoint = plan.grid.centre(int(c), int(r))
             out.v, out.w = twist_towards((x, y, yaw), waypoint, self.cfg)
             self._update_path(out, plan, s_rec)
             return out
@@ -557,7 +508,7 @@ class MdpAgentCore:
             if a < 0:
                 a = int(plan.result.policy[s])
                 r, c = plan.mdp.cells[plan.mdp.succ[a, s]]
-                waypoint = plan.grid.centre(int(r), int(c))
+                waypoint = plan.grid.centre(int(c), int(r))
             else:
                 dc, dr = plan.mdp.moves[a]
                 step = plan.grid.resolution / math.hypot(dc, dr)

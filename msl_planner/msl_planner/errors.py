@@ -1,8 +1,8 @@
-"""Errors of msl_planner; all derive from :mod:`msl_sim.errors`."""
+"""Errors of msl_planner; all derive from :mod:`msl_runtime.errors`."""
 
 from __future__ import annotations
 
-from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, MslError, ParameterError
+from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError, MslError, ParameterError
 
 __all__ = [
     "EXIT_INVALID_INPUT",

@@ -32,35 +32,13 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 
 from msl_interfaces.msg import SourceReport
-from msl_planner.agent_core import AgentConfig, Grid, MdpAgentCore, StepOutput, Target
-from msl_sim import contract as C
-from msl_sim import params as P
-from msl_sim.msgconv import msg_to_values, pose_xyyaw, set_pose
-from msl_sim.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node
+from msl_planner.agent_core import AgentConfig, MdpAgentCore, StepOutput, Target
+from msl_runtime import contract as C
+from msl_runtime import params as P
+from msl_runtime.msgconv import grid_from_msg, pose_xyyaw, set_pose
+from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node
 
 NODE_NAME = "mdp_agent"
-
-
-def grid_from_msg(msg: OccupancyGrid, cfg: AgentConfig) -> Grid:
-    """A planning :class:`Grid` from an OccupancyGrid.
-
-    Raises:
-        ValueError: malformed grid (sizes, resolution, rotated origin).
-    """
-    res = float(msg.info.resolution)
-    if not (math.isfinite(res) and res > 0):
-        raise ValueError(f"bad resolution {msg.info.resolution}")
-    q = msg.info.origin.orientation
-    if abs(q.x) > 1e-6 or abs(q.y) > 1e-6 or abs(q.z) > 1e-6:
-        raise ValueError("rotated map origins are not supported")
-    ox, oy = float(msg.info.origin.position.x), float(msg.info.origin.position.y)
-    if not (math.isfinite(ox) and math.isfinite(oy)):
-        raise ValueError("non-finite map origin")
-    vals = msg_to_values(msg)
-    occ = vals >= cfg.occupied_threshold
-    if cfg.unknown_is_obstacle:
-        occ |= vals < 0
-    return Grid(occ, res, ox, oy)
 
 
 class MdpAgentNode(Node):
@@ -103,12 +81,12 @@ class MdpAgentNode(Node):
     # ------------------------------------------------------------ callbacks
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:
-            grid = grid_from_msg(msg, self.cfg)
+            grid = grid_from_msg(msg, self.cfg.occupied_threshold, self.cfg.unknown_is_obstacle)
         except ValueError as exc:
             self._log("warn", "bad_map", f"dropping malformed /map: {exc}")
             return
         if self.core.set_map(grid):
-            rows, cols = grid.occupied.shape
+            rows, cols = grid.grid.shape
             self.get_logger().info(f"map {cols}x{rows} cells at {grid.resolution} m "
                                    f"(version {self.core.map_version}): re-planning")
 

@@ -11,7 +11,6 @@ import yaml
 
 from msl_planner.agent_core import (
     AgentConfig,
-    Grid,
     MdpAgentCore,
     Target,
     TargetQueue,
@@ -20,7 +19,8 @@ from msl_planner.agent_core import (
 )
 from msl_planner.errors import ParameterError
 from msl_planner.mdp import parse_ascii_grid
-from msl_sim import params as P
+from msl_runtime import params as P
+from msl_runtime.grid import GridMap
 
 CONFIG = Path(__file__).resolve().parents[1] / "config" / "mdp_agent.yaml"
 
@@ -37,11 +37,11 @@ WALL_WORLD = """
 """
 
 
-def _grid(text: str = WALL_WORLD, res: float = 1.0) -> Grid:
-    return Grid(parse_ascii_grid(text)["occupied"], res)
+def _grid(text: str = WALL_WORLD, res: float = 1.0) -> GridMap:
+    return GridMap(parse_ascii_grid(text)["occupied"], res)
 
 
-def _drive(core: MdpAgentCore, grid: Grid, pose: tuple[float, float, float], ticks: int,
+def _drive(core: MdpAgentCore, grid: GridMap, pose: tuple[float, float, float], ticks: int,
            dt: float = 0.1):
     """Unicycle simulation like the simulator's: a translation ending in an obstacle is
     aborted. Returns the trajectory (T, 3), the outputs and the commands."""
@@ -52,8 +52,8 @@ def _drive(core: MdpAgentCore, grid: Grid, pose: tuple[float, float, float], tic
         outs.append(out)
         yaw = math.atan2(math.sin(yaw + out.w * dt), math.cos(yaw + out.w * dt))
         nx, ny = x + out.v * math.cos(yaw) * dt, y + out.v * math.sin(yaw) * dt
-        cell = grid.cell_of(nx, ny)
-        if cell is not None and not grid.occupied[cell]:
+        cell = grid.cell_at(nx, ny)
+        if cell is not None and not grid.grid[cell[1], cell[0]]:
             x, y = nx, ny
         traj.append((x, y, yaw))
     return np.asarray(traj), outs
@@ -78,8 +78,8 @@ def test_report_drives_the_robot_around_the_wall_confirms_once_then_idles() -> N
     # it went round the northern end of the wall (the only opening)
     assert traj[:k, 1].max() > 7.0
     # never inside an obstacle
-    cells = grid.cells_of(traj[:, :2])
-    assert not grid.occupied[cells[:, 0], cells[:, 1]].any()
+    cells = grid.cell_of(traj[:, :2])
+    assert not grid.grid[cells[:, 1], cells[:, 0]].any()
     # then idles with zero commands, still answering every tick
     idle = outs[k + 1:]
     assert idle and all(o.v == 0.0 and o.w == 0.0 and o.mode == "idle" for o in idle)
@@ -221,7 +221,7 @@ def test_qmdp_picks_the_move_with_the_best_mean_q_over_the_particles() -> None:
     cloud = np.column_stack([rng.normal(3.5, 0.4, 200), rng.normal(4.5, 0.4, 200)])
     core.set_particles(cloud, t=1.0)
     a = core._qmdp_action(plan, t=1.2)
-    cells = plan.grid.cells_of(cloud)
+    cells = plan.grid.cell_of(cloud)[:, ::-1]  # (row, col)
     states = plan.mdp.state_index[cells[:, 0], cells[:, 1]]
     states = states[states >= 0]
     expected = int(np.argmax(plan.q[:, states].mean(axis=1)))
@@ -247,8 +247,8 @@ def test_qmdp_robot_still_reaches_the_target_with_a_tight_cloud() -> None:
             break
         yaw += out.w * 0.1
         nx, ny = x + out.v * math.cos(yaw) * 0.1, y + out.v * math.sin(yaw) * 0.1
-        cell = grid.cell_of(nx, ny)
-        if cell is not None and not grid.occupied[cell]:
+        cell = grid.cell_at(nx, ny)
+        if cell is not None and not grid.grid[cell[1], cell[0]]:
             x, y = nx, ny
     assert done
 

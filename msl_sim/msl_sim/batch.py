@@ -34,23 +34,16 @@ same seed gives the same run.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
-from msl_sim.contract import search_agent_names
+from msl_runtime.contract import search_agent_names
+from msl_runtime.geometry import wrap_angle
 from msl_sim.scenario import TIDE_FACTORS
 from msl_sim.world import World
 
 _TIDE_ORDER = ("none", "low", "medium", "high")
-
-
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap angles (rad) to (−π, π]; values already in range are returned unchanged."""
-    a = np.asarray(a, dtype=float)
-    inside = (a > -math.pi) & (a <= math.pi)
-    return np.where(inside, a, math.pi - np.mod(math.pi - a, 2.0 * math.pi))
 
 
 class StepResult(NamedTuple):

@@ -1,33 +1,11 @@
-"""Errors of the msl stack. Every package's ``errors.py`` derives from these."""
+"""Errors of msl_sim; all derive from :mod:`msl_runtime.errors`."""
 
 from __future__ import annotations
 
-#: Exit code of every command and node for invalid input files or parameters.
-EXIT_INVALID_INPUT = 2
+from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError, MslError, ParameterError
 
-
-class MslError(Exception):
-    """Base class of all errors raised by the msl packages."""
-
-
-class ConfigError(MslError):
-    """An input file or parameter set is invalid.
-
-    ``field`` names the offending field as a dotted path (``sources[1].x``),
-    so the message a user sees points at what to fix.
-    """
-
-    def __init__(self, field: str, message: str, origin: str | None = None) -> None:
-        self.field = field
-        self.message = message
-        self.origin = origin
-        where = f"{origin}: " if origin else ""
-        super().__init__(f"{where}{field}: {message}")
+__all__ = ["EXIT_INVALID_INPUT", "ConfigError", "MslError", "ParameterError", "ScenarioError"]
 
 
 class ScenarioError(ConfigError):
     """A scenario file is invalid (unknown key, wrong type, bad value, ...)."""
-
-
-class ParameterError(ConfigError):
-    """A node's parameters (or parameter file) are invalid."""

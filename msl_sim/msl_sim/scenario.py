@@ -28,7 +28,7 @@ import numpy as np
 import yaml
 from scipy import ndimage
 
-from msl_sim.contract import MDP_AGENT, search_agent_names
+from msl_runtime.contract import MDP_AGENT, search_agent_names
 from msl_sim.errors import ScenarioError
 
 PROFILES = ("gaussian", "inverse_square", "exponential", "geodesic")

@@ -30,13 +30,13 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
 
 from msl_interfaces.msg import BeaconRanges, GradientReading, MissionStatus, SourceReport
-from msl_sim import contract as C
-from msl_sim import params as P
+from msl_runtime import contract as C
+from msl_runtime import params as P
+from msl_runtime.msgconv import float32_array, float64_array, grid_to_msg, set_pose
+from msl_runtime.ros_common import Throttle, fast_publisher, qos, stamp_ns, to_time_msg
 from msl_sim.batch import BatchSim
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError, ParameterError
-from msl_sim.msgconv import GridMap, float32_array, float64_array, grid_to_msg, set_pose
 from msl_sim.referee import Referee, Termination
-from msl_sim.ros_common import Throttle, fast_publisher, qos, stamp_ns, to_time_msg
 from msl_sim.scenario import Scenario, find_scenario, load_scenario
 from msl_sim.world import World
 
@@ -121,7 +121,7 @@ class SimNode(Node):
 
         # publishers
         self.pub_clock = fast_publisher(self, Clock, C.CLOCK.name, C.CLOCK.qos)
-        self.pub_map = self.create_publisher(type(grid_to_msg(self._gridmap())), C.MAP.name,
+        self.pub_map = self.create_publisher(type(grid_to_msg(self.world.grid_map)), C.MAP.name,
                                              qos(C.MAP.qos))
         self.pub_status = self.create_publisher(MissionStatus, C.MISSION_STATUS.name,
                                                 qos(C.MISSION_STATUS.qos))
@@ -161,12 +161,9 @@ class SimNode(Node):
             f"perfect_localization={self.cfg.perfect_localization}")
 
     # ------------------------------------------------------------ messages
-    def _gridmap(self) -> GridMap:
-        return GridMap(self.world.grid, self.world.resolution)
-
     def _build_messages(self) -> None:
         """Pre-build the message objects mutated every tick (saves allocations)."""
-        self._map_msg = grid_to_msg(self._gridmap())
+        self._map_msg = grid_to_msg(self.world.grid_map)
         s = self.scn
         self._ray_angles = float32_array(np.deg2rad(np.asarray(s.sensors.ray_angles_deg)))
         self._beacon_ids = [f"b{i}" for i in range(len(self.world.beacon_xy))]

@@ -48,6 +48,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from msl_runtime.grid import GridMap
 from msl_sim.scenario import TIDE_FACTORS, Scenario, free_region, spread_poses
 
 #: Radius in cells of the block around a geodesic source whose cell corners the
@@ -67,6 +68,7 @@ class World:
     ----------
     scenario : Scenario
     grid : (rows, cols) bool, True = obstacle, row 0 = southern-most row
+    grid_map : the same grid as a :class:`msl_runtime.grid.GridMap` (origin 0, 0)
     resolution : float, m per cell
     rows, cols : int
     width, height : float, m
@@ -90,6 +92,8 @@ class World:
         self.width: float = self.cols * self.resolution
         self.height: float = self.rows * self.resolution
         self.free_mask: np.ndarray = _readonly(~self.grid)
+        #: The occupancy grid as the stack's one grid type (what ``/map`` publishes).
+        self.grid_map: GridMap = GridMap(self.grid, self.resolution)
         self._cell_max = _readonly(np.array([self.cols - 1, self.rows - 1], dtype=np.int64))
 
         starts = scenario.start_poses()

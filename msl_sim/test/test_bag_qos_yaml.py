@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from msl_sim import contract
+from msl_runtime import contract
 from msl_sim.bag.errors import BagError
 from msl_sim.bag.qos_yaml import (
     INFINITE,

@@ -11,7 +11,7 @@ from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader as RosbagsReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from msl_sim import contract
+from msl_runtime import contract
 from msl_sim.bag.errors import BagError
 from msl_sim.bag.metadata import read_metadata
 from msl_sim.bag.qos_yaml import QosProfileData, from_spec, load_profiles

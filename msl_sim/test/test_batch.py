@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from msl_sim.batch import BatchSim, wrap_angle
+from msl_runtime.geometry import wrap_angle
+from msl_sim.batch import BatchSim
 from msl_sim.scenario import load_scenario, parse_scenario
 from msl_sim.world import World
 

@@ -38,8 +38,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
 from msl_interfaces.msg import BeaconRanges, GradientReading
-from msl_sim import contract
-from msl_sim.ros_common import qos, to_time_msg
+from msl_runtime import contract
+from msl_runtime.ros_common import qos, to_time_msg
 
 
 def emit(event: str, **kw: object) -> None:

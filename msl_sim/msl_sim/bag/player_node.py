@@ -34,7 +34,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from msl_sim import contract
+from msl_runtime import contract
 from msl_sim.bag.errors import BagError
 from msl_sim.bag.qos_yaml import QosProfileData, replay_profile
 from msl_sim.bag.reader import BagMessage, BagReader
@@ -120,7 +120,7 @@ class PlayerNode(Node):
             self.publishers_[name] = self.create_publisher(msg_type, name, qos_profile(prof))
         self.clock_pub = None
         if opts.clock_hz is not None:
-            from msl_sim.ros_common import qos
+            from msl_runtime.ros_common import qos
 
             self.clock_pub = self.create_publisher(ClockMsg, contract.CLOCK.name,
                                                    qos(contract.CLOCK.qos))

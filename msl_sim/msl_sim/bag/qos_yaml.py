@@ -26,9 +26,9 @@ from typing import Any
 
 import yaml
 
-from msl_sim import contract
+from msl_runtime import contract
+from msl_runtime.contract import Durability, QosSpec, Reliability
 from msl_sim.bag.errors import BagError
-from msl_sim.contract import Durability, QosSpec, Reliability
 
 #: Names of the rmw enum values, indexed by the enum's integer (bag version <= 8).
 HISTORY_NAMES = ("system_default", "keep_last", "keep_all", "unknown")
@@ -120,7 +120,7 @@ class QosProfileData:
 
 
 def from_spec(spec: QosSpec) -> QosProfileData:
-    """A contract :class:`~msl_sim.contract.QosSpec` as an offered profile."""
+    """A contract :class:`~msl_runtime.contract.QosSpec` as an offered profile."""
     return QosProfileData(
         history="keep_last",
         depth=spec.depth,

@@ -1,7 +1,7 @@
 """The topic contract: every topic name, QoS and frame of the stack, in one place.
 
 Pure data (no rclpy): nodes turn a :class:`QosSpec` into an
-``rclpy.qos.QoSProfile`` with :func:`msl_sim.ros_common.qos`. Per-robot topics
+``rclpy.qos.QoSProfile`` with :func:`msl_runtime.ros_common.qos`. Per-robot topics
 are *relative* names, resolved inside the robot's namespace
 (``/<robot>/<name>``); :func:`robot_topic` builds the absolute name for nodes
 that serve several robots from one process.

@@ -19,7 +19,7 @@ from typing import Any, TypeVar
 
 import yaml
 
-from msl_sim.errors import ParameterError
+from msl_runtime.errors import ParameterError
 
 T = TypeVar("T")
 

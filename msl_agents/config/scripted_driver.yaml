@@ -1,4 +1,4 @@
-# Defaults of the scripted driver node (mirrors msl_sim.scripted_driver.DriverConfig).
+# Defaults of the scripted driver node (mirrors msl_agents.scripted_driver.DriverConfig).
 # Use: scripted-driver --ros-args --params-file this.yaml
 scripted_driver:
   ros__parameters:

@@ -9,30 +9,18 @@ from __future__ import annotations
 
 import array
 import math
-from typing import NamedTuple
 
 import numpy as np
 from geometry_msgs.msg import Pose, Quaternion
 from nav_msgs.msg import OccupancyGrid
 
-from msl_sim.contract import MAP_FRAME
+from msl_runtime.contract import MAP_FRAME
+from msl_runtime.errors import MapError
+from msl_runtime.grid import GridMap
 
 OCC_FREE = 0
 OCC_OBSTACLE = 100
 OCC_UNKNOWN = -1
-
-
-class GridMap(NamedTuple):
-    """An occupancy grid as numpy data.
-
-    ``grid`` is (rows, cols) bool, True = obstacle, row 0 = southern-most row;
-    cell (c, r) covers [ox + c·res, ox + (c+1)·res) × [oy + r·res, oy + (r+1)·res).
-    """
-
-    grid: np.ndarray
-    resolution: float
-    origin_x: float = 0.0
-    origin_y: float = 0.0
 
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:
@@ -67,8 +55,8 @@ def grid_to_msg(gm: GridMap, values: np.ndarray | None = None) -> OccupancyGrid:
     msg.info.resolution = float(gm.resolution)
     msg.info.width = int(cols)
     msg.info.height = int(rows)
-    msg.info.origin.position.x = float(gm.origin_x)
-    msg.info.origin.position.y = float(gm.origin_y)
+    msg.info.origin.position.x = float(gm.origin[0])
+    msg.info.origin.position.y = float(gm.origin[1])
     msg.info.origin.orientation.w = 1.0
     if values is None:
         values = np.where(gm.grid, OCC_OBSTACLE, OCC_FREE)
@@ -81,27 +69,41 @@ def msg_to_values(msg: OccupancyGrid) -> np.ndarray:
     """The (rows, cols) int8 cell values of an OccupancyGrid (row 0 = origin row).
 
     Raises:
-        ValueError: data length does not match width × height, or sizes are zero.
+        MapError: data length does not match width × height, or sizes are zero.
     """
     w, h = int(msg.info.width), int(msg.info.height)
     if w <= 0 or h <= 0 or len(msg.data) != w * h:
-        raise ValueError(f"occupancy grid {w}x{h} with {len(msg.data)} cells")
+        raise MapError("map.data", f"occupancy grid {w}x{h} with {len(msg.data)} cells")
     return np.frombuffer(bytes(msg.data) if not isinstance(msg.data, array.array)
                          else msg.data.tobytes(), dtype=np.int8).reshape(h, w)
 
 
-def msg_to_grid(msg: OccupancyGrid, occupied_threshold: int = 50) -> GridMap:
-    """A GridMap from an OccupancyGrid: cells ≥ threshold (or unknown) are obstacles.
+def grid_from_msg(msg: OccupancyGrid, occupied_threshold: int = 50,
+                  unknown_is_obstacle: bool = True) -> GridMap:
+    """The :class:`GridMap` of an OccupancyGrid: cells ``>= occupied_threshold`` are
+    obstacles, and unknown cells (``-1``) too unless ``unknown_is_obstacle`` is False.
+
+    The one OccupancyGrid → grid conversion of the stack (simulator tools,
+    localization, planner, search agents).
 
     Raises:
-        ValueError: malformed grid (see :func:`msg_to_values`) or non-positive resolution.
+        MapError (a ``ValueError``): wrong data size, zero sizes, non-positive or
+            non-finite resolution, non-finite or rotated origin, no free cell.
     """
-    if not (msg.info.resolution > 0 and math.isfinite(msg.info.resolution)):
-        raise ValueError(f"bad resolution {msg.info.resolution}")
+    res = float(msg.info.resolution)
+    if not (math.isfinite(res) and res > 0):
+        raise MapError("map.resolution", f"bad resolution {msg.info.resolution}")
+    q = msg.info.origin.orientation
+    if abs(q.x) > 1e-6 or abs(q.y) > 1e-6 or abs(q.z) > 1e-6:
+        raise MapError("map.origin", "rotated map origins are not supported")
+    ox, oy = float(msg.info.origin.position.x), float(msg.info.origin.position.y)
+    if not (math.isfinite(ox) and math.isfinite(oy)):
+        raise MapError("map.origin", "non-finite map origin")
     vals = msg_to_values(msg)
-    grid = (vals >= occupied_threshold) | (vals < 0)
-    return GridMap(grid, float(msg.info.resolution), float(msg.info.origin.position.x),
-                   float(msg.info.origin.position.y))
+    occ = vals >= occupied_threshold
+    if unknown_is_obstacle:
+        occ = occ | (vals < 0)
+    return GridMap(occ, res, (ox, oy))
 
 
 def float32_array(values: np.ndarray) -> array.array:

@@ -1,6 +1,6 @@
 """Small rclpy helpers shared by every node shell (QoS conversion, time, logging).
 
-This is the only module of ``msl_sim`` outside the node files that imports
+This is the only module of ``msl_runtime`` that imports
 rclpy; cores never import it.
 """
 
@@ -13,7 +13,7 @@ from collections.abc import Callable
 from builtin_interfaces.msg import Time
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from msl_sim.contract import Durability, QosSpec, Reliability
+from msl_runtime.contract import Durability, QosSpec, Reliability
 
 
 def qos(spec: QosSpec) -> QoSProfile:
@@ -98,7 +98,7 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
 
     ``schema`` = (config dataclass, node name): every ``--params-file`` is
     validated against it before rclpy starts. Invalid parameters or input
-    files (:class:`~msl_sim.errors.ConfigError`, plus ``config_errors``) print
+    files (:class:`~msl_runtime.errors.ConfigError`, plus ``config_errors``) print
     ``prog: field: message`` and return exit code 2; SIGINT and SIGTERM end
     the spin normally (exit code 0) so that ``destroy_node`` runs.
     """
@@ -108,8 +108,8 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError
-    from msl_sim.params import check_param_files
+    from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError
+    from msl_runtime.params import check_param_files
 
     def _term(_sig: int, _frame: object) -> None:
         raise KeyboardInterrupt

@@ -19,19 +19,19 @@ from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid
 from rclpy.node import Node
 
+from msl_agents.search.peak import PeakDetector
 from msl_interfaces.msg import GradientReading, SourceReport
-from msl_sim import contract as C
-from msl_sim import params as P
-from msl_sim.driver_core import (
+from msl_runtime import contract as C
+from msl_runtime import params as P
+from msl_runtime.errors import ParameterError
+from msl_runtime.msgconv import grid_from_msg, pose_xyyaw
+from msl_runtime.ros_common import Throttle, fast_publisher, qos, spin_node, stamp_ns
+from msl_runtime.waypoints import (
     FollowerConfig,
     GridRouter,
-    PeakDetector,
     WaypointFollower,
     lawnmower_waypoints,
 )
-from msl_sim.errors import ParameterError
-from msl_sim.msgconv import msg_to_grid, pose_xyyaw
-from msl_sim.ros_common import Throttle, fast_publisher, qos, spin_node, stamp_ns
 
 NODE_NAME = "scripted_driver"
 
@@ -101,7 +101,7 @@ class ScriptedDriver(Node):
 
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:
-            gm = msg_to_grid(msg)
+            gm = grid_from_msg(msg)
         except ValueError as exc:
             self.get_logger().warning(f"dropping malformed /map: {exc}")
             return
