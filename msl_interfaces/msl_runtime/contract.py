@@ -57,6 +57,7 @@ MAP = TopicSpec("/map", "nav_msgs/msg/OccupancyGrid", LATCHED)
 COVERAGE_MAP = TopicSpec("/coverage_map", "nav_msgs/msg/OccupancyGrid", LATCHED)
 SOURCES_REPORTED = TopicSpec("/sources/reported", "msl_interfaces/msg/SourceReport", REPORTS)
 SOURCES_CONFIRMED = TopicSpec("/sources/confirmed", "msl_interfaces/msg/SourceReport", CONFIRMED)
+SOURCES_REJECTED = TopicSpec("/sources/rejected", "msl_interfaces/msg/SourceReport", CONFIRMED)
 MISSION_STATUS = TopicSpec("/mission/status", "msl_interfaces/msg/MissionStatus", LATCHED)
 SIM_MARKERS = TopicSpec("/sim/markers", "visualization_msgs/msg/MarkerArray", LATCHED)
 
@@ -94,6 +95,28 @@ def search_agent_names(n: int) -> list[str]:
 
 
 MDP_AGENT = "mdp_agent"
+
+
+# Lockstep delivery lags (sim seconds). In lockstep mode a run must be reproducible
+# from its seed, but messages on different topics arrive in no guaranteed order. So
+# every event that changes what another node does is stamped with the tick it was
+# decided on and *applied* a fixed lag later, by which time it has certainly arrived
+# (the lag spans several lockstep round trips). The headless runner applies the same
+# lags, so it reproduces the ROS graph. A late event (arrived after its lag) is still
+# applied, with a warning, and the run is then no longer reproducible.
+
+#: The MDP agent takes a report stamped s into its queue when it handles the pose
+#: stamped >= s + REPORT_LAG_S; the referee scores it from its stamp.
+REPORT_LAG_S = 0.5
+#: The simulator applies a confirmation stamped s (attenuates the source) when it
+#: advances from a tick t >= s + CONFIRM_LAG_S; the referee scores it from its stamp.
+CONFIRM_LAG_S = 0.5
+#: A search agent merges a peer's coverage map stamped s into its copy when it
+#: handles the readings stamped >= s + COVERAGE_LAG_S.
+COVERAGE_LAG_S = 0.5
+#: A search agent republishes its coverage copy at most every COVERAGE_PERIOD_S,
+#: and only when it changed.
+COVERAGE_PERIOD_S = 1.0
 
 
 def robot_topic(robot: str, topic: TopicSpec) -> str:

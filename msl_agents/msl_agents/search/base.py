@@ -1,0 +1,148 @@
+"""Search strategies behind one interface (pure numpy, no rclpy).
+
+A *search strategy* turns what search agents sense into motion commands. The
+same core runs in three places:
+
+* the headless mission runner and the benchmark (many worlds at once, W > 1),
+* offline training of the evolved networks,
+* the ``search-agent`` node (one robot per process, W = 1, R = 1, or one
+  process for a whole team when the strategy is ``team_coupled``).
+
+Everything is batched over ``W`` independent worlds and the ``R`` robots a
+caller serves. Arrays are float64 unless noted; lengths in m, angles in rad,
+time in s.
+
+A strategy sees only what a real robot has: its pose *estimate* (never ground
+truth), its own gradient rays, its copy of the shared coverage map and the
+source reports/confirmations published on the topics. Strategies that also
+use team-mates' poses or readings (PSO, GSO: "team_coupled") must say so; the
+mission launcher then runs one process for the whole team.
+
+Source detection is separate (:class:`SourceDetector`): every strategy is
+scored with the same detector, so the benchmark compares motion, not
+detectors.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import ClassVar, NamedTuple
+
+import numpy as np
+
+from msl_runtime.grid import GridMap
+
+#: Coverage-map cell values (DESIGN.md ``/coverage_map``): -1 unvisited, 0 visited, 100 obstacle.
+UNVISITED = -1
+VISITED = 0
+OBSTACLE = 100
+
+
+class RobotLimits(NamedTuple):
+    """Motion limits of a search robot (scenario ``robots`` / ``mission``)."""
+
+    thrust1: float  # m/s, forward speed of thrust 1
+    thrust2: float  # m/s, forward speed of thrust 2 (3 × thrust 1, §5.3.3)
+    max_omega: float  # rad/s, |yaw rate| limit (turn_step / dt)
+    dt: float  # s per tick
+    radius: float  # m, robot radius (collision distance 2·radius)
+
+
+class RaySpec(NamedTuple):
+    """The gradient sensor array (§5.3.4, §5.4.1), as ``GradientReading`` carries it."""
+
+    angles: np.ndarray  # (K,) rad relative to the heading
+    length: float  # m, distance of each ray's end point from the robot
+    noise_std: float  # concentration units
+
+
+class SearchEnv(NamedTuple):
+    """What a strategy knows before the mission starts.
+
+    ``team_index[r]`` is the index of served robot ``r`` in the team
+    (``agent_<team_index>``) and ``team_size`` the number of search agents in
+    the mission, so a single-robot node (R = 1) can still take its share of a
+    split sweep.
+    """
+
+    grid: GridMap  # known obstacle map (the latched /map)
+    limits: RobotLimits
+    rays: RaySpec
+    n_worlds: int  # W
+    n_robots: int  # R, robots served by this strategy instance
+    team_index: tuple[int, ...]  # (R,) index of each served robot in the team
+    team_size: int  # search agents in the mission
+
+
+class SearchObs(NamedTuple):
+    """What the served robots sense at one tick (all arrays batched (W, R, ...)).
+
+    ``coverage`` is each robot's own copy of the shared coverage map, already
+    merged with what it received (:mod:`msl_agents.coverage`); int8 (-1
+    unvisited, 0 visited, 100 obstacle), indexed ``[w, r, row, col]``.
+    ``known_sources`` holds the positions of sources reported or confirmed so
+    far on the topics (anyone's), NaN-padded to a common length M.
+    ``active`` is False for robots that should not move (mission over, lost).
+    """
+
+    t: float  # s, stamp of the readings
+    pose: np.ndarray  # (W, R, 3) pose estimate x, y (m), yaw (rad)
+    rays: np.ndarray  # (W, R, K) concentration at the ray ends; NaN = obstacle / no value
+    ray_obstacle: np.ndarray  # (W, R, K) bool, the ray's end point is an obstacle / off map
+    center: np.ndarray  # (W, R) concentration at the robot
+    coverage: np.ndarray  # (W, R, rows, cols) int8
+    known_sources: np.ndarray  # (W, M, 2) m, NaN-padded
+    active: np.ndarray  # (W, R) bool
+
+
+class SearchStrategy(abc.ABC):
+    """A search strategy core (see the module docstring).
+
+    Subclasses set ``name`` and implement :meth:`reset` and :meth:`act`. They
+    keep per-world, per-robot state in arrays and must be deterministic given
+    the Generator passed to :meth:`reset` (no global random state).
+    """
+
+    #: Name used by ``msl-mission --search NAME`` and ``msl-benchmark --strategies``.
+    name: ClassVar[str] = ""
+    #: True when robots use each other's poses or readings (PSO, GSO): one process per team.
+    team_coupled: ClassVar[bool] = False
+
+    @abc.abstractmethod
+    def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
+        """Start a mission: remember ``env`` and draw any initial state from ``rng``."""
+
+    @abc.abstractmethod
+    def act(self, obs: SearchObs) -> np.ndarray:
+        """(W, R, 2) commands: forward speed v (m/s) and yaw rate ω (rad/s).
+
+        The simulator clamps v to [−thrust1, thrust2] and ω to ±max_omega;
+        inactive robots' rows are ignored (return 0 there).
+        """
+
+
+class Detection(NamedTuple):
+    """One source a detector decided it has found (to publish on ``/sources/reported``)."""
+
+    world: int  # w index in the batch
+    robot: int  # r index among the served robots
+    x: float  # m, map frame
+    y: float  # m
+    position_std: float  # m, 1-σ uncertainty of (x, y)
+    concentration: float  # the reading that triggered it
+
+
+class SourceDetector(abc.ABC):
+    """Decides from one robot's own readings and pose estimate that it is at a source.
+
+    Batched like :class:`SearchStrategy`; :meth:`update` is called once per tick
+    with the same observation the strategy gets and returns the new detections.
+    """
+
+    @abc.abstractmethod
+    def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
+        """Start a mission."""
+
+    @abc.abstractmethod
+    def update(self, obs: SearchObs) -> list[Detection]:
+        """New detections of this tick (usually none)."""
