@@ -96,6 +96,13 @@ def search_agent_names(n: int) -> list[str]:
 
 MDP_AGENT = "mdp_agent"
 
+#: Search strategies ``msl-mission --search NAME`` can start (the ``search-agent``
+#: node's ``strategy`` parameter). The registry in ``msl_agents.search`` implements
+#: exactly these (a test checks); ``enn`` is the default.
+SEARCH_STRATEGIES = ("enn", "lawnmower", "random_walk", "brw", "gradient", "pso", "gso",
+                     "frontier")
+DEFAULT_SEARCH = "enn"
+
 
 # Lockstep delivery lags (sim seconds). In lockstep mode a run must be reproducible
 # from its seed, but messages on different topics arrive in no guaranteed order. So
