@@ -1,0 +1,73 @@
+"""Data types of ``msl-locbench``: a setting, simulated trajectories, one run's result."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from msl_localization.errors import MeasurementError
+from msl_localization.models import BeaconReading, GridMap
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One benchmark setting: a scenario, optional changes, run length."""
+
+    name: str
+    scenario: str
+    ticks: int  # accuracy window, ticks
+    kidnap: bool = False  # if True, the run goes on for ``recovery_ticks`` after a teleport
+    recovery_ticks: int = 80
+    speed: float = 0.5  # forward command of the wander controller, m/s
+    outlier_prob: float | None = None
+    miss_prob: float | None = None
+
+
+@dataclass
+class Trajectories:
+    """Simulated data of ``W`` trajectories of ``T + 1`` ticks (tick 0 = start)."""
+
+    setting: Setting
+    grid_map: GridMap
+    dt: float
+    truth: np.ndarray  # (W, T+1, 3)
+    odom_delta: np.ndarray  # (W, T+1, 3); row 0 unused (zeros)
+    values: np.ndarray  # (W, T+1, B) beacon values, NaN = missed
+    beacon_xy: np.ndarray  # (B, 2)
+    model: str
+    std: float
+    reference: int
+    outlier_prob: float
+    max_range: float
+    kidnap_tick: int | None
+
+    def readings(self, w: int) -> list[BeaconReading | None]:
+        """The beacon readings of trajectory ``w``, one per tick; None where unusable
+        (every ping missed, or the TDoA reference missed), as the node drops them."""
+        out: list[BeaconReading | None] = []
+        for k in range(self.values.shape[1]):
+            try:
+                out.append(
+                    BeaconReading.make(
+                        self.model,
+                        self.beacon_xy,
+                        self.values[w, k],
+                        self.std,
+                        self.reference,
+                        self.outlier_prob,
+                        self.max_range,
+                    )
+                )
+            except MeasurementError:
+                out.append(None)
+        return out
+
+
+@dataclass
+class RunResult:
+    """Per-tick estimates and timing of one filter run."""
+
+    est: np.ndarray  # (T+1, 3)
+    update_s: np.ndarray  # (T+1,) wall seconds of predict + update per tick
+    n_particles: np.ndarray  # (T+1,)
