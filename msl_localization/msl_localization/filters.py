@@ -31,6 +31,30 @@ Variants (§3.6, §6.4 Figs. 6.7–6.14, §6.5):
     with probability ``max(0, 1 - w_fast/w_slow)`` for recovery. ``z`` is
     used as given (AMCL/nav2's ``pf_z`` = 0.99 convention), not converted
     from a probability.
+``tempered_augmented`` (not in the thesis; derived from it, see docs/localization.md)
+    What the preprocessing and the extra passes are good at — a sharp first
+    estimate from a global belief — without what they cost (an
+    over-confident ``L^k`` posterior, a quarter of the budget while
+    tracking). Per reading the effective sample size (ESS, Liu & Chen 1998)
+    of the single-pass weights decides:
+
+    * ``ESS ≥ ess_threshold·N`` (tracking): one roulette pass, as ``standard``;
+    * else (global or degenerate belief): *adaptive tempering* — progressive
+      correction (Musso, Oudjane & Le Gland 2001) with an ESS-chosen schedule
+      (Jasra et al. 2011; the annealing of Gall et al. 2007): the likelihood
+      is applied in stages ``L^Δ1, L^Δ2, …`` with ``ΣΔ = 1`` (so the target
+      is the Bayes posterior, not ``L^k``), each ``Δ`` the largest that keeps
+      the stage's ESS ``≥ ess_threshold·N``, at most ``max_stages``; between
+      stages the set is resampled and moved: roughening-sized Gaussian steps,
+      accepted by Metropolis–Hastings against ``1_free·L^β`` while the prior
+      is the uniform map prior (the first reading: the MH move leaves the
+      stage's target invariant), plain roughening afterwards (regularised
+      progressive correction).
+
+    plus Augmented-MCL injection as ``kld`` (``alpha_slow`` 0.001,
+    ``alpha_fast`` 0.1), with the average likelihood taken per used value
+    (``w_avg^(1/K)``) so that missed pings do not look like a drop in fit.
+    All ``N`` particles run (no batch split).
 
 Diversity. Repeated resampling collapses a set onto few distinct states. Two
 mechanisms keep it alive, both on by default for every variant: the motion
@@ -52,9 +76,23 @@ marginal), so the zero-motion cycles of ``preprocessed_triple`` — which
 collapse the set onto very few distinct particles — cannot fix a heading the
 data never supported.
 
-Weights. All weights are handled as log-weights; a particle inside an obstacle
-or off the map gets ``-inf`` (weight zero). If every particle is invalid the
-filter re-initialises uniformly (counted in ``n_reinit``).
+Honest covariance. A resampled set can collapse onto a few distinct states;
+its covariance then says ~0 while the error is not. The published covariance
+is floored (``cov_floor``, on by default, every variant) by a lower bound of
+the posterior covariance that does not depend on the particles: with ``Q``
+the noise the filter itself added since the last update (motion diffusion and
+roughening; the uniform-map variance after a global start) and ``J`` the
+Fisher information of the reading at the estimate (the inverse of the
+per-reading Cramér–Rao bound, :func:`msl_localization.models.reading_information`),
+the linear-Gaussian posterior satisfies ``P = ((P⁻ + Q)⁻¹ + J)⁻¹ ⪰ (Q⁻¹ + J)⁻¹``
+in x, y, and ``P_yaw ≥ Q_yaw`` (readings carry no yaw information). The
+published matrix is the smallest change of the particle covariance that is
+``⪰`` that floor (:func:`floor_covariance`).
+
+Weights. Likelihoods are computed in the linear domain (float32) when that
+cannot under- or overflow, else as log-weights; a particle inside an obstacle
+or off the map gets weight zero. If every particle is invalid the filter
+re-initialises uniformly (counted in ``n_reinit``).
 """
 
 from __future__ import annotations
@@ -74,17 +112,26 @@ from msl_localization.models import (
     MeasurementModel,
     MotionNoise,
     PreparedReading,
+    likelihood,
     log_likelihood,
+    motion_variance,
     prepare_reading,
+    reading_information,
     sample_motion,
     wrap_angle,
 )
-from msl_localization.resampling import RESAMPLERS, get_resampler, indices_from_positions
+from msl_localization.resampling import CUMSUM_RESAMPLERS, RESAMPLERS
 
 FloatArray = NDArray[np.float64]
 
-VARIANTS = ("standard", "double", "triple", "preprocessed_triple", "kld")
-_PASSES = {"standard": 1, "double": 2, "triple": 3, "preprocessed_triple": 3, "kld": 1}
+TEMPERED = "tempered_augmented"
+VARIANTS = ("standard", "double", "triple", "preprocessed_triple", "kld", TEMPERED)
+_PASSES = {
+    "standard": 1, "double": 2, "triple": 3, "preprocessed_triple": 3, "kld": 1, TEMPERED: 1,
+}
+_AUGMENTED = ("kld", TEMPERED)
+# KLD first-occurrence table: dense over the map's bins up to this many entries
+_KLD_TABLE_MAX = 1 << 22
 
 
 @dataclass(frozen=True)
@@ -97,9 +144,15 @@ class FilterConfig:
     roulette wheel, ``multinomial``). ``zero_motion_updates``,
     ``alpha_slow``, ``alpha_fast``: ``None`` picks the variant's default
     (5 / 0.001 / 0.1 for the variants that use them, else 0).
+    ``tempered_augmented``: ``ess_threshold`` — temper when the single-pass
+    ESS is below this fraction of the set; ``stage_ess`` — choose each
+    stage's exponent so that its ESS is this fraction; ``max_stages`` — at
+    most this many stages per reading; ``mcmc_moves`` — Metropolis–Hastings
+    moves per stage under the uniform map prior. ``cov_floor``: floor the
+    published covariance (see the module docstring).
     """
 
-    variant: str = "preprocessed_triple"
+    variant: str = TEMPERED
     n_particles: int = 1000
     resampler: str = "multinomial"
     motion: MotionNoise = field(default_factory=MotionNoise)
@@ -114,6 +167,11 @@ class FilterConfig:
     kld_min_particles: int = 0  # 0: max(50, n_particles // 10)
     alpha_slow: float | None = None
     alpha_fast: float | None = None
+    ess_threshold: float = 0.1
+    stage_ess: float = 0.5
+    max_stages: int = 20
+    mcmc_moves: int = 2
+    cov_floor: bool = True
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], prefix: str = "filter") -> FilterConfig:
@@ -146,7 +204,7 @@ class FilterConfig:
 
     @property
     def passes(self) -> int:
-        """Roulette-wheel passes per reading (1, 2 or 3)."""
+        """Roulette-wheel passes per reading (1, 2 or 3; ``tempered_augmented``: 1 or more)."""
         return _PASSES[self.variant]
 
     @property
@@ -176,11 +234,16 @@ class FilterConfig:
     @property
     def alphas(self) -> tuple[float, float]:
         """``(alpha_slow, alpha_fast)`` of Augmented-MCL injection (0, 0 = off)."""
-        dslow, dfast = (0.001, 0.1) if self.variant == "kld" else (0.0, 0.0)
+        dslow, dfast = (0.001, 0.1) if self.variant in _AUGMENTED else (0.0, 0.0)
         return (
             dslow if self.alpha_slow is None else self.alpha_slow,
             dfast if self.alpha_fast is None else self.alpha_fast,
         )
+
+    @property
+    def tempered(self) -> bool:
+        """True for the variant with ESS-adaptive tempering."""
+        return self.variant == TEMPERED
 
     def validate(self, prefix: str = "filter") -> None:
         """Raise :class:`FilterConfigError` naming the first invalid setting."""
@@ -213,6 +276,14 @@ class FilterConfig:
             raise FilterConfigError(f"{prefix}.alpha_slow", "alphas must be in [0, 1]")
         if slow > 0 and fast <= slow:
             raise FilterConfigError(f"{prefix}.alpha_fast", "must be > alpha_slow")
+        if not 0 < self.ess_threshold < 1:
+            raise FilterConfigError(f"{prefix}.ess_threshold", "must be in (0, 1)")
+        if not 0 < self.stage_ess < 1:
+            raise FilterConfigError(f"{prefix}.stage_ess", "must be in (0, 1)")
+        if not isinstance(self.max_stages, int) or self.max_stages < 1:
+            raise FilterConfigError(f"{prefix}.max_stages", "must be an integer >= 1")
+        if not isinstance(self.mcmc_moves, int) or self.mcmc_moves < 0:
+            raise FilterConfigError(f"{prefix}.mcmc_moves", "must be an integer >= 0")
         self.motion.validate(f"{prefix}.motion")
         self.measurement.validate(f"{prefix}.measurement")
 
@@ -228,11 +299,29 @@ class Estimate:
     """Pose estimate: ``pose`` ``(3,)`` (x m, y m, yaw rad) and ``cov`` ``(3, 3)``.
 
     The covariance is in (x, y, yaw) order with yaw residuals taken on the
-    circle about the circular mean.
+    circle about the circular mean. ``cov`` is what the filter publishes (the
+    particle covariance, floored when the filter's ``cov_floor`` is on);
+    ``particle_cov`` is the covariance of the particle set itself (``None``
+    when the two are the same object).
     """
 
     pose: FloatArray
     cov: FloatArray
+    particle_cov: FloatArray | None = None
+
+
+_ONES: dict[tuple[int, type], NDArray] = {}
+
+
+def _ones(n: int, dtype: type) -> NDArray:
+    """A cached read-only vector of ``n`` ones (sums as BLAS dot products: one fast call)."""
+    o = _ONES.get((n, dtype))
+    if o is None:
+        if len(_ONES) > 64:
+            _ONES.clear()
+        o = _ONES[(n, dtype)] = np.ones(n, dtype=dtype)
+        o.setflags(write=False)
+    return o
 
 
 def _summary(
@@ -241,24 +330,36 @@ def _summary(
     """Estimate and the spread ``(3,)`` (max − min of x, y and the yaw residuals)."""
     q = particles.T  # (3, N) view: contiguous rows in the filter's layout
     n = q.shape[1]
-    th32 = q[2].astype(np.float32)  # float32 trig (SIMD); sums accumulate in float64
+    th32 = q[2].astype(np.float32)  # float32 trig (SIMD)
     sn = np.sin(th32)
-    cs = np.cos(th32)
-    r = np.empty((3, n))
+    cs = np.cos(th32, out=th32)
     if weights is None:
-        mean = q[:2].sum(axis=1) / n
-        yaw = math.atan2(sn.sum(dtype=np.float64), cs.sum(dtype=np.float64))
+        mx, my = (q[:2] @ _ones(n, np.float64)).tolist()
+        mx /= n
+        my /= n
+        o32 = _ones(n, np.float32)
+        yaw = math.atan2(float(sn @ o32), float(cs @ o32))
     else:
         w = np.asarray(weights, dtype=float)
         w = w / w.sum()
-        mean = q[:2] @ w
+        mx, my = (q[:2] @ w).tolist()
         yaw = math.atan2(float(sn @ w), float(cs @ w))
-    np.subtract(q[:2], mean[:, None], out=r[:2])
-    r2 = np.subtract(q[2], yaw, out=r[2])
-    r2 -= TWO_PI * np.rint(r2 * (1.0 / TWO_PI))
-    cov = (r @ r.T) / n if weights is None else (r * w) @ r.T
-    spread = r.max(axis=1) - r.min(axis=1)
-    return Estimate(np.array([mean[0], mean[1], yaw]), cov), spread
+    mean = np.array([[mx], [my], [yaw]])
+    r = q - mean
+    hi = r.max(axis=1)
+    lo = r.min(axis=1)
+    if hi[2] > math.pi or lo[2] < -math.pi:  # yaw residuals across ±π: wrap them
+        r2 = r[2]
+        r2 -= TWO_PI * np.rint(r2 * (1.0 / TWO_PI))
+        hi[2] = r2.max()
+        lo[2] = r2.min()
+    if weights is None:
+        cov = np.einsum("ij,kj->ik", r, r)
+        cov *= 1.0 / n
+    else:
+        cov = (r * w) @ r.T
+    hi -= lo
+    return Estimate(mean[:, 0], cov), hi
 
 
 def estimate(particles: FloatArray, weights: ArrayLike | None = None) -> Estimate:
@@ -270,6 +371,73 @@ def estimate(particles: FloatArray, weights: ArrayLike | None = None) -> Estimat
     form, normalised by the total weight).
     """
     return _summary(particles, weights)[0]
+
+
+def floor_covariance(
+    cov: FloatArray, floor_xy: tuple[float, float, float], floor_yaw: float
+) -> FloatArray:
+    """The smallest change of ``cov`` ``(3, 3)`` that is at least the floor.
+
+    ``floor_xy`` = ``(F_xx, F_xy, F_yy)`` (m², positive definite),
+    ``floor_yaw`` (rad², ``>= 0``). Returns ``R`` with ``R ⪰ cov``,
+    ``R_xy ⪰ F_xy`` and ``R_yaw,yaw ≥ floor_yaw``: in the metric of ``F``
+    (``W = L⁻¹ C_xy L⁻ᵀ``, ``F = L Lᵀ``) every eigenvalue of ``W`` below 1
+    is raised to 1, the yaw variance to ``floor_yaw``; the cross-covariances
+    are kept (only the diagonal blocks grow, so ``R - cov ⪰ 0``). Returns
+    ``cov`` itself when it already satisfies the floor. Scalar arithmetic
+    (a 2×2 problem).
+    """
+    c = cov.tolist()
+    a, b, d = c[0][0], c[0][1], c[1][1]
+    f11, f12, f22 = floor_xy
+    l11 = math.sqrt(f11)
+    l21 = f12 / l11
+    l22 = math.sqrt(max(f22 - l21 * l21, 1e-12 * f22))
+    i11, i22 = 1.0 / l11, 1.0 / l22
+    i21 = -l21 * i11 * i22
+    # W = L⁻¹ C L⁻ᵀ with L⁻¹ = [[i11, 0], [i21, i22]]
+    w11 = i11 * i11 * a
+    w12 = i11 * (i21 * a + i22 * b)
+    w22 = i21 * i21 * a + 2.0 * i21 * i22 * b + i22 * i22 * d
+    h = 0.5 * (w11 + w22)
+    g = math.hypot(0.5 * (w11 - w22), w12)
+    lo, hi = h - g, h + g  # eigenvalues of W
+    raise_yaw = c[2][2] < floor_yaw
+    if lo >= 1.0 and not raise_yaw:
+        return cov
+    out = cov.copy()
+    if lo < 1.0:
+        # eigenvector of the larger eigenvalue: (w12, hi - w11) or (hi - w22, w12)
+        vx, vy = (w12, hi - w11) if abs(hi - w11) >= abs(hi - w22) else (hi - w22, w12)
+        nv = math.hypot(vx, vy)
+        if nv == 0.0:  # W ∝ I
+            vx, vy = 1.0, 0.0
+        else:
+            vx, vy = vx / nv, vy / nv
+        ux, uy = -vy, vx  # eigenvector of ``lo``
+        add_hi, add_lo = max(0.0, 1.0 - hi), 1.0 - lo
+        e11 = add_hi * vx * vx + add_lo * ux * ux
+        e12 = add_hi * vx * vy + add_lo * ux * uy
+        e22 = add_hi * vy * vy + add_lo * uy * uy
+        # R_xy = C + L E Lᵀ with L = [[l11, 0], [l21, l22]]
+        out[0, 0] += l11 * l11 * e11
+        out[0, 1] += l11 * (l21 * e11 + l22 * e12)
+        out[1, 0] = out[0, 1]
+        out[1, 1] += l21 * l21 * e11 + 2.0 * l21 * l22 * e12 + l22 * l22 * e22
+    if raise_yaw:
+        out[2, 2] = floor_yaw
+    return out
+
+
+def information_floor(
+    q_xy: tuple[float, float], j: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """``(Q⁻¹ + J)⁻¹`` ``(F_xx, F_xy, F_yy)`` for ``Q = diag(q_xy)`` m² and ``J`` 1/m²."""
+    a = 1.0 / q_xy[0] + j[0]
+    b = j[1]
+    d = 1.0 / q_xy[1] + j[2]
+    det = a * d - b * b
+    return d / det, -b / det, a / det
 
 
 def take_rows(p: FloatArray, idx: NDArray[np.int64]) -> FloatArray:
@@ -317,6 +485,78 @@ def log_normalize(logw: FloatArray) -> FloatArray:
     return w / w.sum()
 
 
+def ess_fraction(w: ArrayLike, total: float | None = None) -> float:
+    """Effective sample size over the set size, ``(Σw)² / (n·Σw²)`` (1 = uniform weights).
+
+    ``total``: ``Σw`` if known.
+    """
+    w = np.asarray(w)
+    s = float(w.sum(dtype=np.float64)) if total is None else total
+    w2 = float(np.dot(w, w))
+    return s * s / (w.size * w2) if w2 > 0 else 0.0
+
+
+def tempering_step(logl: FloatArray, remaining: float, target: float) -> float:
+    """The largest ``Δ ∈ (0, remaining]`` with ESS fraction of ``exp(Δ·logl)`` ``≥ target``.
+
+    ``logl`` ``(N,)`` log-likelihoods (``-inf`` allowed, one finite entry
+    needed). The ESS of tempered weights falls with ``Δ``; it is evaluated
+    on a geometric grid of 24 values down to ``remaining·2⁻²³`` at once and
+    interpolated (log Δ) between the bracketing grid points — the schedule
+    needs no more precision than that.
+    """
+    fin = np.isfinite(logl)
+    lf = logl[fin]
+    lf = lf - lf.max()
+    n = logl.size
+    deltas = remaining * np.exp2(-np.arange(24.0))  # (G,) descending
+    e = np.exp(deltas[:, None] * lf[None, :])  # (G, M)
+    s1 = e.sum(axis=1)
+    s2 = np.einsum("gm,gm->g", e, e)
+    ess = s1 * s1 / (n * s2)
+    ok = ess >= target
+    if ok[0]:
+        return remaining
+    if not ok.any():
+        return float(deltas[-1])
+    j = int(np.argmax(ok))  # first (largest) admissible Δ; j - 1 is not admissible
+    la, lb = math.log(deltas[j]), math.log(deltas[j - 1])
+    ea, eb = float(ess[j]), float(ess[j - 1])
+    t = (ea - target) / (ea - eb) if ea != eb else 0.0
+    return math.exp(la + t * (lb - la))
+
+
+class FreeLookup:
+    """``free(particles)`` ``(N,)`` float32: 1 where a particle lies in a free cell, else 0.
+
+    The same cells as :meth:`GridMap.is_free` (off the map, NaN = not free),
+    with fewer array operations (a padded float32 table, scale and offset
+    folded) on the filter's hot path.
+    """
+
+    def __init__(self, grid_map: GridMap) -> None:
+        m = grid_map
+        self._table = np.pad(~m.grid, 1, constant_values=False).ravel().astype(np.float32)
+        self._scale = np.float32(1.0 / m.resolution)
+        # cell (c, r) of the map sits at (c + 1, r + 1) of the padded table
+        self._offset = np.array(
+            [[1.0 - m.origin[0] / m.resolution], [1.0 - m.origin[1] / m.resolution]]
+        )
+        self._hi = np.array([[m.cols + 1.0], [m.rows + 1.0]])
+        self._stride = m.cols + 2
+
+    def __call__(self, particles: FloatArray) -> NDArray[np.float32]:
+        """Free-cell indicator of particles ``(N, 2+)`` (contiguous columns fastest)."""
+        f = particles.T[:2] * float(self._scale)
+        f += self._offset
+        np.maximum(f, 0.0, out=f)  # left of / below the map -> the padding (NaN stays)
+        np.fmin(f, self._hi, out=f)  # right of / above the map, NaN -> the padding
+        i = f.astype(np.intp)
+        flat = i[1] * self._stride
+        flat += i[0]
+        return self._table[flat]
+
+
 class ParticleFilter:
     """One robot's particle filter (pure numpy; the node holds one per robot).
 
@@ -327,7 +567,9 @@ class ParticleFilter:
     sets a known pose (``initialpose``) instead.
 
     ``particles`` ``(n, 3)`` and ``weights`` ``(n,)`` are the current set
-    (after resampling the weights are uniform).
+    (after resampling the weights are uniform). Counters: ``n_updates``,
+    ``n_reinit``, ``n_injected``, ``n_tempered`` (readings corrected in more
+    than one stage), ``last_stages`` (stages of the last correction).
     """
 
     def __init__(self, grid_map: GridMap, config: FilterConfig, rng: np.random.Generator) -> None:
@@ -335,7 +577,8 @@ class ParticleFilter:
         self.map = grid_map
         self.config = config
         self.rng = rng
-        self._resample = get_resampler(config.resampler)
+        self._draw = CUMSUM_RESAMPLERS[config.resampler]
+        self._free = FreeLookup(grid_map)
         self._bin_yaw = math.radians(config.kld_bin_yaw_deg)
         self._alphas = config.alphas
         self._is_kld = config.variant == "kld"
@@ -344,6 +587,8 @@ class ParticleFilter:
         self.n_updates = 0
         self.n_reinit = 0
         self.n_injected = 0
+        self.n_tempered = 0
+        self.last_stages = 0
         self.w_slow = 0.0
         self.w_fast = 0.0
         self._global_pending = True
@@ -352,11 +597,20 @@ class ParticleFilter:
         # keeps its prior (uniform) — redrawn after each resampling, so that
         # resampling cannot pick a heading the data never supported.
         self._yaw_unobserved = False
+        # True while the prior of the set is the uniform map prior (a global
+        # start, until its first correction is complete): MH moves are exact.
+        self._uniform_prior = False
         # Roughening std (3,) decided at the last correction, applied with the
         # next motion (same distribution, no extra random draws).
         self._rough_sigma: FloatArray | None = None
+        # Variance (x, y, yaw) of the noise the filter added since the last
+        # update: the Q of the covariance floor.
+        self._q = [math.inf, math.inf, math.inf]
         self._prep_for: BeaconReading | None = None
         self._prep: PreparedReading | None = None
+        self._geom_cache: dict = {}
+        self._kld_table: NDArray[np.int64] | None = None
+        self._kld_bounds: FloatArray | None = None
 
     # ----------------------------------------------------------- state control
 
@@ -403,6 +657,8 @@ class ParticleFilter:
         self._rough_sigma = None
         self._global_pending = False
         self._yaw_unobserved = False
+        self._uniform_prior = False
+        self._q = [float(c[0, 0]), float(c[1, 1]), float(c[2, 2])]
         self.last_estimate = estimate(self.particles)
 
     # ------------------------------------------------------------- the loop
@@ -414,12 +670,12 @@ class ParticleFilter:
         """
         if self._global_pending:
             return
-        d = np.asarray(delta, dtype=float)
-        if self._yaw_unobserved and math.hypot(d[0], d[1]) > 0.0:
+        d = tuple(np.asarray(delta, dtype=float).tolist())
+        if self._yaw_unobserved and (d[0] != 0.0 or d[1] != 0.0):
             self._yaw_unobserved = False  # from now on motion informs the heading
-        self.particles = sample_motion(
-            self.particles, delta, dt, self.config.motion, self.rng, self._rough_sigma
-        )
+        rough = self._rough_sigma
+        self._add_noise(*motion_variance(d, dt, self.config.motion), rough)
+        self.particles = sample_motion(self.particles, d, dt, self.config.motion, self.rng, rough)
         self._rough_sigma = None
 
     def update(self, reading: BeaconReading) -> Estimate:
@@ -435,11 +691,22 @@ class ParticleFilter:
                 est = self._correct(reading)  # zero motion: roughening is the only move
         else:
             est = self._correct(reading)
+        if cfg.cov_floor:
+            est = self._floored(est)
+        self._q = [0.0, 0.0, 0.0]
         self.n_updates += 1
         self.last_estimate = est
         return est
 
     # ------------------------------------------------------------ internals
+
+    def _prepared(self, reading: BeaconReading) -> PreparedReading:
+        if reading is not self._prep_for:  # constants once per reading
+            self._prep = prepare_reading(
+                reading, self.config.measurement, self.map.diagonal, self._geom_cache
+            )
+            self._prep_for = reading
+        return self._prep
 
     def log_weights(self, particles: FloatArray, reading: BeaconReading) -> FloatArray:
         """Log-weights ``(N,)`` of particles ``(N, 3)`` for ``reading``.
@@ -447,14 +714,37 @@ class ParticleFilter:
         The measurement log-likelihood, and ``-inf`` (weight zero) for a
         particle inside an obstacle or off the map.
         """
-        if reading is not self._prep_for:  # constants once per reading
-            self._prep = prepare_reading(reading, self.config.measurement, self.map.diagonal)
-            self._prep_for = reading
-        ll = log_likelihood(
-            particles, reading, self.config.measurement, self.map.diagonal, self._prep
-        )
+        pr = self._prepared(reading)
+        ll = log_likelihood(particles, reading, self.config.measurement, self.map.diagonal, pr)
         ll[~self.map.is_free(particles)] = -np.inf
         return ll
+
+    def _weights(self, particles: FloatArray, reading: BeaconReading) -> tuple[NDArray, float]:
+        """Unnormalised weights ``w`` ``(N,)`` and ``log_scale``: likelihood = ``w·e^log_scale``.
+
+        Zero for particles in obstacles or off the map. Linear float32 when
+        safe (``log_scale`` 0), else from the log-likelihood (``w`` ≤ 1).
+        """
+        pr = self._prepared(reading)
+        if pr.geometry.linear:
+            w = likelihood(particles, pr)
+            w *= self._free(particles)
+            return w, 0.0
+        ll = self.log_weights(particles, reading)
+        top = float(np.max(ll))
+        if top == -np.inf:
+            return np.zeros_like(ll), 0.0
+        return np.exp(ll - top), top
+
+    def _add_noise(
+        self, var_xy: float, var_yaw: float, extra: tuple[float, float, float] | None = None
+    ) -> None:
+        """Count the noise of one motion (and pending roughening) into the floor's Q."""
+        ex = (0.0, 0.0, 0.0) if extra is None else extra
+        q = self._q
+        q[0] += var_xy + ex[0] ** 2
+        q[1] += var_xy + ex[1] ** 2
+        q[2] += var_yaw + ex[2] ** 2
 
     def _global_init(self, reading: BeaconReading) -> None:
         """Spread particles over the free area; keep the best batch (preprocessing)."""
@@ -466,78 +756,294 @@ class ParticleFilter:
             best = best_batch(self.log_weights(cand, reading).reshape(b, m))
             cand = cand[best * m : (best + 1) * m]
         self.particles = cand
+        self._start_global()
+
+    def _start_global(self) -> None:
         self.w_slow = self.w_fast = 0.0
         self._rough_sigma = None
         self._global_pending = False
         self._yaw_unobserved = True
+        self._uniform_prior = True
+        # the uniform prior over the map's bounding box (its variance per axis)
+        m = self.map
+        self._q = [m.width**2 / 12.0, m.height**2 / 12.0, math.pi**2 / 3.0]
 
     def _correct(self, reading: BeaconReading) -> Estimate:
         cfg = self.config
+        rng = self.rng
         if self._rough_sigma is not None:  # no motion since the last correction
+            self._add_noise(0.0, 0.0, self._rough_sigma)
             self.particles = sample_motion(
-                self.particles, (0.0, 0.0, 0.0), 0.0, cfg.motion, self.rng, self._rough_sigma
+                self.particles, (0.0, 0.0, 0.0), 0.0, cfg.motion, rng, self._rough_sigma
             )
             self._rough_sigma = None
         p = self.particles
-        ll = self.log_weights(p, reading)
-        top = float(np.max(ll))
-        if top == -np.inf:
+        w, scale = self._weights(p, reading)
+        c = w.cumsum(dtype=np.float64)
+        if not float(c[-1]) > 0.0:
             # Every particle in an obstacle or off the map: start over.
             self.n_reinit += 1
-            p = self.map.sample_free_poses(cfg.running_particles, self.rng)
-            ll = self.log_weights(p, reading)
-            top = float(np.max(ll))
-        slow, fast = self._alphas
+            p = self.map.sample_free_poses(cfg.running_particles, rng)
+            self._uniform_prior = True
+            m = self.map
+            self._q = [m.width**2 / 12.0, m.height**2 / 12.0, max(self._q[2], math.pi**2 / 3.0)]
+            w, scale = self._weights(p, reading)
+            c = w.cumsum(dtype=np.float64)
+        n = p.shape[0]
+        slow = self._alphas[0]
         if slow > 0:
-            w_avg = math.exp(top) * float(np.mean(np.exp(ll - top)))
-            if self.w_slow == 0.0:
-                self.w_slow = self.w_fast = w_avg
+            self._track_average(float(c[-1]) / n, scale, reading)
+        self.last_stages = 1
+        if cfg.tempered and ess_fraction(w, float(c[-1])) < cfg.ess_threshold:
+            p = self._temper(p, w, scale, reading)
+        else:
+            passes = cfg.passes
+            if self._is_kld:
+                sel = self._kld_indices(p, c)
             else:
-                self.w_slow += slow * (w_avg - self.w_slow)
-                self.w_fast += fast * (w_avg - self.w_fast)
-        sel: NDArray[np.int64] | None = None  # composed indices of all passes
-        passes = cfg.passes
-        for k in range(passes):
-            ll -= top
-            w = np.exp(ll, out=ll)  # unnormalised weights; fine for the resamplers
-            if self._is_kld and k == 0:
-                idx = self._kld_indices(p, w)
-            else:
-                idx = self._resample(w, self.rng, None)
-            sel = idx if sel is None else sel[idx]
-            if k + 1 < passes:  # re-weigh the resampled set by the same reading
-                ll = np.log(w[idx])
-                top = float(np.max(ll))
-        p = take_rows(p, sel)
+                sel = self._draw(c, rng, n)
+            for _ in range(passes - 1):  # re-weigh the resampled set by the same reading
+                sel = sel[self._draw(w[sel].cumsum(dtype=np.float64), rng, sel.size)]
+            p = take_rows(p, sel)
+        self._uniform_prior = False
         if self._yaw_unobserved:
-            p[:, 2] = self.rng.uniform(-np.pi, np.pi, p.shape[0])
+            p[:, 2] = rng.uniform(-np.pi, np.pi, p.shape[0])
         est, spread = _summary(p)
+        if cfg.tempered:
+            est = self._mode_estimate(p, est, spread)
         if slow > 0 and self.w_slow > 0:
-            prob = max(0.0, 1.0 - self.w_fast / self.w_slow)
+            prob = 1.0 - self.w_fast / self.w_slow
             if prob > 0:
-                inj = self.rng.random(p.shape[0]) < prob
-                k_inj = int(inj.sum())
+                inj = rng.random(p.shape[0]) < prob
+                k_inj = int(np.count_nonzero(inj))
                 if k_inj:
-                    p[inj] = self.map.sample_free_poses(k_inj, self.rng)
+                    p[inj] = self.map.sample_free_poses(k_inj, rng)
                     self.n_injected += k_inj
         n = p.shape[0]
         kk = cfg.roughening_k
-        self._rough_sigma = kk * spread * n ** (-1.0 / 3.0) if kk > 0 and n > 1 else None
+        if kk > 0 and n > 1:
+            f = kk * n ** (-1.0 / 3.0)
+            sx, sy, st = spread.tolist()
+            self._rough_sigma = (f * sx, f * sy, f * st)
+        else:
+            self._rough_sigma = None
         self.particles = p
         return est
 
-    def _kld_indices(self, p: FloatArray, w: FloatArray) -> NDArray[np.int64]:
-        """KLD-sampling: iid draws until the Fox bound for the occupied bins is met."""
+    def _track_average(self, mean: float, scale: float, reading: BeaconReading) -> None:
+        """Augmented MCL: short- and long-term averages of the measurement likelihood.
+
+        ``mean``: the mean weight, the likelihood being ``weight·e^scale``.
+        """
+        slow, fast = self._alphas
+        if self.config.tempered:
+            # per used value: a missed ping must not look like a drop in fit
+            k = len(self._prepared(reading).geometry.used)
+            w_avg = math.exp((math.log(mean) + scale) / k)
+        else:
+            w_avg = math.exp(scale) * mean
+        if self.w_slow == 0.0:
+            self.w_slow = self.w_fast = w_avg
+        else:
+            self.w_slow += slow * (w_avg - self.w_slow)
+            self.w_fast += fast * (w_avg - self.w_fast)
+
+    def _temper(
+        self, p: FloatArray, w: NDArray, scale: float, reading: BeaconReading
+    ) -> FloatArray:
+        """Adaptive tempering (progressive correction) of one reading; the resampled set.
+
+        Stages ``L^Δ`` with ``ΣΔ = 1``, each ``Δ`` the largest keeping the
+        stage's ESS ``≥ stage_ess·n`` (:func:`tempering_step`), at most
+        ``max_stages``; after each stage but the last the set is resampled and
+        moved: under the uniform map prior by ``mcmc_moves`` random-walk
+        Metropolis–Hastings steps targeting ``1_free·L^β`` (β the exponent so
+        far), with the step size of Roberts, Gelman & Gilks (1997),
+        ``2.38/√2`` times the local posterior std ``sqrt(diag(J⁻¹)/β)``;
+        otherwise by one roughening jitter (regularised progressive
+        correction, Musso et al. 2001).
+        """
+        cfg = self.config
+        rng = self.rng
+        n = p.shape[0]
+        with np.errstate(divide="ignore"):
+            logl = np.log(w.astype(np.float64))
+        beta = 0.0
+        stages = 0
+        while True:
+            stages += 1
+            remaining = 1.0 - beta
+            last = stages >= cfg.max_stages
+            delta = remaining if last else tempering_step(logl, remaining, cfg.stage_ess)
+            if delta >= remaining * (1.0 - 1e-9):
+                delta = remaining
+            lw = delta * (logl - float(np.max(logl)))
+            idx = self._draw(np.exp(lw).cumsum(), rng, n)
+            p = take_rows(p, idx)
+            logl = logl[idx]
+            beta += delta
+            if delta == remaining:
+                break
+            if self._uniform_prior:
+                p, logl = self._mh_moves(p, logl, beta, scale, reading)
+                continue
+            _, spread = _summary(p)
+            sig = cfg.roughening_k * spread * n ** (-1.0 / 3.0)  # (3,)
+            if self._yaw_unobserved:
+                sig[2] = 0.0
+            if not np.any(sig > 0):
+                continue
+            prop = self._jittered(p, sig)
+            logl_p = self._log_lik(prop, reading, scale)
+            if not np.any(np.isfinite(logl_p)):
+                break  # every move left the free area: keep the last resampled set
+            p, logl = prop, logl_p
+        self.last_stages = stages
+        if stages > 1:
+            self.n_tempered += 1
+        return p
+
+    def _log_lik(self, p: FloatArray, reading: BeaconReading, scale: float) -> FloatArray:
+        """Log-likelihood ``(N,)`` relative to ``e^scale`` (``-inf`` off the free area)."""
+        wp, sp = self._weights(p, reading)
+        with np.errstate(divide="ignore"):
+            return np.log(wp.astype(np.float64)) + (sp - scale)
+
+    def _jittered(self, p: FloatArray, sig: FloatArray) -> FloatArray:
+        """``p`` plus independent Gaussian steps of std ``sig`` ``(3,)``, yaw wrapped."""
+        prop = np.asfortranarray(p + self.rng.standard_normal(p.shape) * sig)
+        prop[:, 2] -= TWO_PI * np.rint(prop[:, 2] * (1.0 / TWO_PI))
+        return prop
+
+    def _mh_moves(
+        self, p: FloatArray, logl: FloatArray, beta: float, scale: float, reading: BeaconReading
+    ) -> tuple[FloatArray, FloatArray]:
+        """Random-walk Metropolis–Hastings moves for ``1_free·L^beta`` (see :meth:`_temper`)."""
+        m = self.map
+        x, y = (p.T[:2] @ _ones(p.shape[0], np.float64)).tolist()
+        jxx, jxy, jyy = reading_information(x / p.shape[0], y / p.shape[0], self._prep)
+        det = jxx * jyy - jxy * jxy
+        if det > 0:
+            vx, vy = jyy / det, jxx / det  # diag(J⁻¹), m²
+        else:  # one value: no bound in some direction
+            vx = vy = (m.width**2 + m.height**2) / 12.0
+        k = 2.38 / math.sqrt(2.0) / math.sqrt(beta)
+        sig = np.array([min(k * math.sqrt(vx), m.width), min(k * math.sqrt(vy), m.height), 0.0])
+        if not self._yaw_unobserved:
+            sig[2] = self.config.roughening_k * math.pi  # yaw is not in the target: any step
+        for _ in range(self.config.mcmc_moves):
+            prop = self._jittered(p, sig)
+            logl_p = self._log_lik(prop, reading, scale)
+            with np.errstate(invalid="ignore"):
+                acc = np.log(self.rng.random(p.shape[0])) < beta * (logl_p - logl)
+            p = np.asfortranarray(np.where(acc[:, None], prop, p))
+            logl = np.where(acc, logl_p, logl)
+        return p, logl
+
+    def _mode_estimate(self, p: FloatArray, est: Estimate, spread: FloatArray) -> Estimate:
+        """A multimodal set's estimate: its densest mode, with the covariance about it.
+
+        Only when the set spreads over more than four KLD bins in x or y
+        (a global or multimodal belief): the mean of such a set can lie
+        between the modes, in no likely place (Thrun et al., *Probabilistic
+        Robotics* §4.3.4; AMCL publishes its heaviest cluster). Start at the
+        fullest ``kld_bin_xy`` histogram bin, then three flat-kernel
+        mean-shift steps of radius two bins (Comaniciu & Meer 2002). The
+        covariance is taken about this estimate over the whole set,
+        ``Σ (x_i - x̂)(x_i - x̂)ᵀ / n``: the belief's mean squared error of
+        the published pose, so the other modes stay in the covariance.
+        """
+        b = self.config.kld_bin_xy
+        if max(float(spread[0]), float(spread[1])) <= 4.0 * b:
+            return est
+        q = p.T
+        n = q.shape[1]
+        lo = q[:2].min(axis=1)
+        ij = ((q[:2] - lo[:, None]) * (1.0 / b)).astype(np.intp)
+        ny = int(ij[1].max()) + 1
+        k = int(np.argmax(np.bincount(ij[0] * ny + ij[1])))
+        cx = float(lo[0]) + (k // ny + 0.5) * b
+        cy = float(lo[1]) + (k % ny + 0.5) * b
+        r2 = (2.0 * b) ** 2
+        sel = None
+        for _ in range(3):
+            near = (q[0] - cx) ** 2 + (q[1] - cy) ** 2 <= r2
+            if not near.any():
+                break
+            sel = near
+            cx, cy = float(q[0][sel].mean()), float(q[1][sel].mean())
+        if sel is None:
+            return est
+        th = q[2][sel]
+        yaw = math.atan2(float(np.sin(th).sum()), float(np.cos(th).sum()))
+        r = q - np.array([[cx], [cy], [yaw]])
+        r[2] -= TWO_PI * np.rint(r[2] * (1.0 / TWO_PI))
+        cov = np.einsum("ij,kj->ik", r, r)
+        cov *= 1.0 / n
+        return Estimate(np.array([cx, cy, yaw]), cov)
+
+    def _floored(self, est: Estimate) -> Estimate:
+        """The estimate with its covariance floored (module docstring, :func:`floor_covariance`)."""
+        q = self._q
+        if not (q[0] > 0.0 and q[1] > 0.0):
+            return est
+        x, y, _ = est.pose.tolist()
+        j = reading_information(x, y, self._prep)
+        f_xy = information_floor((q[0], q[1]), j)
+        cov = floor_covariance(est.cov, f_xy, q[2])
+        if cov is est.cov:
+            return est
+        return Estimate(est.pose, cov, est.cov)
+
+    def _kld_indices(self, p: FloatArray, c: FloatArray) -> NDArray[np.int64]:
+        """KLD-sampling: iid draws until the Fox bound for the occupied bins is met.
+
+        The ``n_particles`` iid draws are made as sorted draws (fast search)
+        in a uniformly random order (a random permutation gives each draw its
+        time), which is an iid sequence; the number of occupied bins after
+        each prefix comes from the first time each bin is hit.
+        """
         cfg = self.config
         nmax = cfg.n_particles
-        # iid draws in random order (a prefix must be an iid sample)
-        idx = indices_from_positions(np.cumsum(w), self.rng.random(nmax))
-        keys = kld_bin_keys(take_rows(p, idx), cfg.kld_bin_xy, self._bin_yaw)
-        _, first = np.unique(keys, return_index=True)
-        new = np.zeros(nmax, dtype=np.int64)
-        new[first] = 1
-        k = np.cumsum(new)  # occupied bins after n = 1..nmax draws
+        rng = self.rng
+        s = np.cumsum(rng.standard_exponential(nmax + 1))
+        pos = s[:-1]
+        pos *= c[-1] / s[-1]
+        idx = np.searchsorted(c, pos, side="right")
+        np.minimum(idx, c.size - 1, out=idx)
+        t = rng.permutation(nmax)  # the time of each draw
+        keys = self._kld_keys(p)[idx]
+        table = self._kld_table
+        if table is not None:
+            np.minimum.at(table, keys, t)
+            first_t = t[table[keys] == t]
+            table[keys] = nmax  # reset for the next call
+        else:  # huge map: sort-based
+            by_time = np.empty(nmax, dtype=np.int64)
+            by_time[t] = keys
+            first_t = np.unique(by_time, return_index=True)[1]
+        k = np.cumsum(np.bincount(first_t, minlength=nmax))  # occupied bins after 1..nmax
         n = np.arange(1, nmax + 1)
-        ok = (n >= kld_bound(k, cfg.kld_epsilon, cfg.kld_z)) & (n >= cfg.kld_min)
+        ok = (n >= self._kld_bounds[k]) & (n >= cfg.kld_min)
         stop = int(np.argmax(ok)) + 1 if ok.any() else nmax
-        return idx[:stop]
+        return idx[t < stop]
+
+    def _kld_keys(self, p: FloatArray) -> NDArray[np.int64]:
+        """Dense bin index per particle (x, y, yaw bins over the map); builds the tables."""
+        cfg = self.config
+        m = self.map
+        b = cfg.kld_bin_xy
+        nx = math.ceil(m.width / b) + 1
+        ny = math.ceil(m.height / b) + 1
+        nt = math.ceil(TWO_PI / self._bin_yaw) + 1
+        if self._kld_bounds is None:
+            self._kld_bounds = kld_bound(np.arange(cfg.n_particles + 1), cfg.kld_epsilon, cfg.kld_z)
+            if nx * ny * nt <= _KLD_TABLE_MAX:
+                self._kld_table = np.full(nx * ny * nt, cfg.n_particles, dtype=np.int64)
+        q = p.T
+        f = (q[:2] - np.array([[m.origin[0]], [m.origin[1]]])) * (1.0 / b)
+        np.clip(f, 0.0, [[nx - 1], [ny - 1]], out=f)
+        ixy = f.astype(np.int64)
+        it = ((q[2] + math.pi) * (1.0 / self._bin_yaw)).astype(np.int64)
+        np.clip(it, 0, nt - 1, out=it)
+        return (ixy[0] * ny + ixy[1]) * nt + it

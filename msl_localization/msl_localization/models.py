@@ -22,6 +22,7 @@ over particles: arrays of particles have shape ``(N, 3)``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -104,6 +105,20 @@ def odom_increment(prev: ArrayLike, curr: ArrayLike) -> FloatArray:
     )
 
 
+def motion_variance(delta: ArrayLike, dt: float, noise: MotionNoise) -> tuple[float, float]:
+    """Variances ``(var_xy m², var_yaw rad²)`` of the motion noise of one increment.
+
+    ``var_xy`` per world axis: ``(trans_frac·|d|)² + (speed_std·dt)²``;
+    ``var_yaw``: ``(rot_frac·|dyaw| + rot_per_m·|d| + yaw_rate_std·dt)²``
+    (see :func:`sample_motion`).
+    """
+    d0, d1, d2 = delta if isinstance(delta, tuple) else np.asarray(delta, dtype=float).tolist()
+    trans = math.hypot(d0, d1)
+    var_xy = (noise.trans_frac * trans) ** 2 + (noise.speed_std * dt) ** 2
+    s_yaw = noise.rot_frac * abs(d2) + noise.rot_per_m * trans + noise.yaw_rate_std * dt
+    return var_xy, s_yaw * s_yaw
+
+
 def sample_motion(
     particles: FloatArray,
     delta: ArrayLike,
@@ -127,37 +142,46 @@ def sample_motion(
       extra random draws).
 
     Independent Gaussians on one axis add in variance, so one draw per axis
-    and particle suffices. Returns a new ``(N, 3)`` array with contiguous
-    columns (Fortran order), the layout the filter keeps; yaw in ``[-pi, pi]``.
+    and particle suffices (:func:`motion_variance`). The noise and the
+    rotated increment are computed in float32 (SIMD; ~1e-7 relative, far
+    below the noise itself) and added to the float64 poses. Returns a new
+    ``(N, 3)`` array with contiguous columns (Fortran order), the layout the
+    filter keeps; yaw in ``[-pi, pi]``.
     """
-    d = np.asarray(delta, dtype=float)
+    d0, d1, d2 = delta if isinstance(delta, tuple) else np.asarray(delta, dtype=float).tolist()
     n = particles.shape[0]
-    trans = math.hypot(d[0], d[1])
-    var_xy = (noise.trans_frac * trans) ** 2 + (noise.speed_std * dt) ** 2
-    s_yaw = noise.rot_frac * abs(d[2]) + noise.rot_per_m * trans + noise.yaw_rate_std * dt
+    var_xy, var_yaw = motion_variance((d0, d1, d2), dt, noise)
     ex = (0.0, 0.0, 0.0) if extra_std is None else extra_std
+    f32 = np.float32
     sig = np.array(
         [
             [math.sqrt(var_xy + ex[0] ** 2)],
             [math.sqrt(var_xy + ex[1] ** 2)],
-            [math.sqrt(s_yaw**2 + ex[2] ** 2)],
-        ]
+            [math.sqrt(var_yaw + ex[2] ** 2)],
+        ],
+        dtype=f32,
     )
     q = particles.T  # (3, N) view
-    out = rng.standard_normal((3, n))  # rows = columns of the (N, 3) result
-    out *= sig
-    out += q
-    # float32 trig is SIMD-vectorised; 1e-7 rad is plenty here. Row 0 of
-    # ``cs`` is cos θ, row 1 is sin θ = cos(θ - π/2).
-    ang = np.empty((2, n), dtype=np.float32)
-    ang[0] = q[2]
-    np.subtract(ang[0], np.float32(math.pi / 2), out=ang[1])
-    cs = np.cos(ang)
-    # x += cos·dx - sin·dy ; y += sin·dx + cos·dy
-    out[:2] += cs * d[0]
-    out[:2] += cs[::-1] * np.array([[-d[1]], [d[1]]])
+    z = rng.standard_normal((3, n), dtype=f32)  # rows = columns of the (N, 3) result
+    z *= sig
+    if d0 != 0.0 or d1 != 0.0:
+        # Row 0 of ``cs`` is cos θ, row 1 is sin θ = cos(θ - π/2): one cos call.
+        cs = np.empty((2, n), dtype=f32)
+        cs[0] = q[2]
+        np.subtract(cs[0], f32(math.pi / 2), out=cs[1])
+        np.cos(cs, out=cs)
+        # x += cos·dx - sin·dy ; y += sin·dx + cos·dy
+        if d1 == 0.0:
+            cs *= f32(d0)
+            z[:2] += cs
+        else:
+            disp = cs * f32(d0)
+            disp += cs[::-1] * np.array([[-d1], [d1]], dtype=f32)
+            z[:2] += disp
+    out = z + q  # float64
     yaw = out[2]
-    yaw += d[2]
+    if d2 != 0.0:
+        yaw += d2
     yaw -= TWO_PI * np.rint(yaw * (1.0 / TWO_PI))
     return out.T
 
@@ -309,57 +333,153 @@ def predict_measurement(xy: FloatArray, reading: BeaconReading) -> FloatArray:
     return d
 
 
-class PreparedReading(NamedTuple):
-    """Per-reading constants of :func:`log_likelihood` (computed once per reading)."""
+class ReadingGeometry(NamedTuple):
+    """What :func:`likelihood` needs of a reading besides its values.
 
-    bx: FloatArray  # (K, 1) x of the beacons with a present value, m
-    by: FloatArray  # (K, 1)
-    z: FloatArray  # (K, 1) the present values, m
+    Beacons, noise and the pattern of missed pings rarely change from one
+    reading to the next, so :func:`prepare_reading` can reuse this.
+    ``K`` = number of values used (present, and not the TDoA reference).
+    """
+
+    used: tuple[int, ...]  # indices of the beacons whose value is used
+    bxy: FloatArray  # (2, K, 1) x and y of those beacons, m
     std: FloatArray  # (K, 1) effective std, m
     ref: tuple[float, float] | None  # TDoA reference beacon position, m
-    eps: float
-    width: float
-    gain: NDArray[np.float32]  # (K, 1) (1-eps)/(std·sqrt(2π))
-    neg_half_inv_var: FloatArray  # (K, 1) -0.5/std²
-    linear: bool  # the float32 linear-domain path is safe
-    f32: tuple[NDArray[np.float32], ...]  # bx, by, z, neg_half_inv_var as float32
+    eps: float  # outlier probability
+    width: float  # width of the uniform outlier density, m
+    linear: bool  # the float32 linear-domain path cannot under- or overflow
+    b32: NDArray[np.float32]  # (2, K, 1) bxy as float32
+    nhiv32: NDArray[np.float32]  # (K, 1) -0.5/std²
+    gain32: NDArray[np.float32]  # (K, 1) (1-eps)/(std·sqrt(2π))
+    ref32: NDArray[np.float32] | None  # (2, 1) reference position as float32
+    floor32: np.float32  # eps / width
+    beacons: tuple[tuple[float, float, float], ...]  # (x, y, value information 1/m²) per value
 
 
-def prepare_reading(
+class PreparedReading(NamedTuple):
+    """Per-reading constants of :func:`likelihood` (computed once per reading)."""
+
+    geometry: ReadingGeometry
+    z: FloatArray  # (K, 1) the used values, m
+    z32: NDArray[np.float32]  # (K, 1)
+
+
+# float32 normal range is ~1.2e-38 .. 3.4e38: keep products of K factors within 1e±30
+_F32_LOG_LIMIT = 30.0 * math.log(10.0)
+
+
+def reading_geometry(
     reading: BeaconReading, model: MeasurementModel, default_range: float
-) -> PreparedReading:
-    """Constants of the likelihood of ``reading`` under ``model`` (see :func:`log_likelihood`)."""
-    std, eps, width = model.effective(reading, default_range)
-    use = ~np.isnan(reading.values)
+) -> ReadingGeometry:
+    """The value-independent constants of ``reading`` under ``model`` (see :func:`likelihood`)."""
+    eps = max(reading.outlier_prob, model.min_outlier_prob)
+    rng_ = model.outlier_range or reading.max_range or default_range
+    width = rng_ if reading.model == RANGE else 2.0 * rng_
+    tdoa = reading.model == TDOA
+    present = (~np.isnan(reading.values)).tolist()
+    used = tuple(
+        i for i, ok in enumerate(present) if ok and not (tdoa and i == reading.reference)
+    )
+    bxy = reading.beacon_xy.tolist()
+    sd = reading.std.tolist()
+    # std > 0: validated readings have std > 0 for present values, std_scale > 0
+    std = [max(sd[i] * model.std_scale, model.min_std) for i in used]
+    bx = [bxy[i][0] for i in used]
+    by = [bxy[i][1] for i in used]
     ref = None
-    if reading.model == TDOA:
-        use[reading.reference] = False
-        rb = reading.beacon_xy[reading.reference]
-        ref = (float(rb[0]), float(rb[1]))
-    idx = np.flatnonzero(use)
-    s = std[idx][:, None]
-    return PreparedReading(
-        bx=reading.beacon_xy[idx, 0][:, None],
-        by=reading.beacon_xy[idx, 1][:, None],
-        z=reading.values[idx][:, None],
-        std=s,
+    if tdoa:
+        ref = (bxy[reading.reference][0], bxy[reading.reference][1])
+    k = len(used)
+    floor = eps / width
+    gains = [(1.0 - eps) / (s * math.sqrt(2.0 * math.pi)) for s in std]
+    top = max(gains) + floor
+    linear = (
+        floor > 0.0
+        and k * -math.log(floor) <= _F32_LOG_LIMIT
+        and k * max(math.log(top), 0.0) <= _F32_LOG_LIMIT
+    )
+    f32 = np.float32
+    b = np.array([bx, by], dtype=float).reshape(2, k, 1)
+    info = [value_information(s, eps, width) for s in std]
+    return ReadingGeometry(
+        used=used,
+        bxy=b,
+        std=np.array(std, dtype=float).reshape(k, 1),
         ref=ref,
         eps=eps,
         width=width,
-        gain=((1.0 - eps) / (s * math.sqrt(2.0 * math.pi))).astype(np.float32),
-        neg_half_inv_var=-0.5 / (s * s),
-        # every factor >= eps/width > 0: a product of <= 30 cannot underflow float32
-        linear=eps / width >= 1e-6 and idx.size <= 30,
-        f32=tuple(
-            a.astype(np.float32)
-            for a in (
-                reading.beacon_xy[idx, 0][:, None],
-                reading.beacon_xy[idx, 1][:, None],
-                reading.values[idx][:, None],
-                -0.5 / (s * s),
-            )
-        ),
+        linear=linear,
+        b32=b.astype(f32),
+        nhiv32=np.array([-0.5 / (s * s) for s in std], dtype=f32).reshape(k, 1),
+        gain32=np.array(gains, dtype=f32).reshape(k, 1),
+        ref32=None if ref is None else np.array([[ref[0]], [ref[1]]], dtype=f32),
+        floor32=f32(floor),
+        beacons=tuple(zip(bx, by, info, strict=True)),
     )
+
+
+def prepare_reading(
+    reading: BeaconReading,
+    model: MeasurementModel,
+    default_range: float,
+    cache: dict | None = None,
+) -> PreparedReading:
+    """Constants of the likelihood of ``reading`` under ``model`` (see :func:`likelihood`).
+
+    ``cache``: a dict owned by the caller (one per filter) in which the
+    :class:`ReadingGeometry` is kept per beacon layout, noise and pattern of
+    missed pings, so that a reading like the previous one costs only its
+    values. The caller keeps ``model`` and ``default_range`` fixed per cache.
+    """
+    v = reading.values
+    geom = None
+    if cache is not None:
+        key = (
+            reading.model, reading.reference, reading.outlier_prob, reading.max_range,
+            reading.beacon_xy.tobytes(), reading.std.tobytes(), np.isnan(v).tobytes(),
+        )
+        geom = cache.get(key)
+        if geom is None:
+            if len(cache) >= 64:
+                cache.clear()
+            geom = cache[key] = reading_geometry(reading, model, default_range)
+    else:
+        geom = reading_geometry(reading, model, default_range)
+    z = v[list(geom.used)].reshape(-1, 1)
+    return PreparedReading(geom, z, z.astype(np.float32))
+
+
+def likelihood(xy: FloatArray, prepared: PreparedReading) -> NDArray[np.float32]:
+    """Likelihood ``(N,)`` (float32, linear domain) of a reading at positions ``xy``.
+
+    ``xy`` ``(N, 2)`` or ``(N, 3)`` m (extra columns ignored; contiguous
+    columns, Fortran order, are fastest). Only for ``prepared.linear``
+    (checked by the caller): then every factor lies in ``[ε/W, gain + ε/W]``
+    and the product of the ``K`` factors stays in float32's normal range.
+    float32 throughout: exp and sqrt are SIMD-vectorised there (2-4x faster
+    than float64); distances of tens of metres keep ~1e-5 m, far below the
+    noise of the model.
+    """
+    pr = prepared.geometry
+    q = xy.T[:2].astype(np.float32)  # (2, N)
+    d = q[:, None, :] - pr.b32  # (2, K, N)
+    d *= d
+    r = d[0]
+    r += d[1]
+    np.sqrt(r, out=r)  # (K, N) distances
+    if pr.ref32 is not None:
+        e = q - pr.ref32
+        e *= e
+        s = e[0]
+        s += e[1]
+        r -= np.sqrt(s, out=s)
+    r -= prepared.z32
+    r *= r
+    r *= pr.nhiv32
+    g = np.exp(r, out=r)
+    g *= pr.gain32
+    g += pr.floor32
+    return np.prod(g, axis=0)
 
 
 def log_likelihood(
@@ -381,48 +501,23 @@ def log_likelihood(
     that correlation, the usual approximation). ``default_range`` (m) bounds
     the outlier density when neither the model nor the reading gives one.
     ``prepared``: the result of :func:`prepare_reading` for this reading and
-    model, to skip recomputing it. Any memory layout of ``xy`` works;
-    contiguous columns (Fortran order) are fastest.
+    model, to skip recomputing it. Uses the float32 :func:`likelihood` when
+    that is safe, else float64 log-domain sums.
     """
-    pr = prepared if prepared is not None else prepare_reading(reading, model, default_range)
+    prep = prepared if prepared is not None else prepare_reading(reading, model, default_range)
+    pr = prep.geometry
     if pr.linear:
-        # float32 throughout: exp, sqrt and log are SIMD-vectorised there (2-4x
-        # faster than float64); distances of tens of metres keep ~1e-5 m, far
-        # below the model's noise. Linear domain: one log per particle.
-        f32 = np.float32
-        bx, by, z, nhiv = pr.f32
-        x = xy[:, 0].astype(f32)
-        y = xy[:, 1].astype(f32)
-        d = x - bx  # (K, N)
-        dy = y - by
-        d *= d
-        dy *= dy
-        d += dy
-        np.sqrt(d, out=d)
-        if pr.ref is not None:
-            rx = x - f32(pr.ref[0])
-            ry = y - f32(pr.ref[1])
-            rx *= rx
-            ry *= ry
-            rx += ry
-            d -= np.sqrt(rx, out=rx)
-        np.subtract(z, d, out=d)
-        d *= d
-        d *= nhiv
-        g = np.exp(d, out=d)
-        g *= pr.gain
-        g += f32(pr.eps / pr.width)
-        return np.log(np.prod(g, axis=0)).astype(np.float64)
+        return np.log(likelihood(xy, prep)).astype(np.float64)
     x = xy[:, 0]
     y = xy[:, 1]
-    dx = x - pr.bx  # (K, N)
-    dy = y - pr.by
+    dx = x - pr.bxy[0]  # (K, N)
+    dy = y - pr.bxy[1]
     d = np.sqrt(dx * dx + dy * dy)
     if pr.ref is not None:
         rx = x - pr.ref[0]
         ry = y - pr.ref[1]
         d -= np.sqrt(rx * rx + ry * ry)
-    return mixture_logpdf(pr.z - d, pr.std, pr.eps, pr.width).sum(axis=0)
+    return mixture_logpdf(prep.z - d, pr.std, pr.eps, pr.width).sum(axis=0)
 
 
 # ------------------------------------------------------------ Cramér–Rao bound
@@ -485,3 +580,36 @@ def position_crb(
     ok = det > 1e-12 * np.maximum(np.trace(j, axis1=1, axis2=2) ** 2, 1e-300)
     out[ok] = np.linalg.inv(j[ok])
     return out
+
+
+@functools.lru_cache(maxsize=256)
+def value_information(std: float, eps: float, width: float) -> float:
+    """:func:`mixture_fisher_information`, cached per ``(std, eps, width)``."""
+    return mixture_fisher_information(std, eps, width)
+
+
+def reading_information(
+    x: float, y: float, prepared: PreparedReading
+) -> tuple[float, float, float]:
+    """Fisher information ``(J_xx, J_xy, J_yy)`` (1/m²) of one reading about the position.
+
+    At the position ``(x, y)`` m, from the values used by ``prepared`` (the
+    filter's own measurement model: effective std, outlier mixture), as in
+    :func:`position_crb`: ``J = Σ_i I_i g_i g_iᵀ``, ``g_i`` the gradient of
+    the predicted value. Python scalars: a few beacons, once per update.
+    """
+    pr = prepared.geometry
+    rx = ry = 0.0
+    if pr.ref is not None:
+        dx, dy = x - pr.ref[0], y - pr.ref[1]
+        n = math.hypot(dx, dy) or 1e-9
+        rx, ry = dx / n, dy / n
+    jxx = jxy = jyy = 0.0
+    for bx, by, info in pr.beacons:
+        dx, dy = x - bx, y - by
+        n = math.hypot(dx, dy) or 1e-9
+        gx, gy = dx / n - rx, dy / n - ry
+        jxx += info * gx * gx
+        jxy += info * gx * gy
+        jyy += info * gy * gy
+    return jxx, jxy, jyy

@@ -23,6 +23,7 @@ given). Zero-weight particles are never selected.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable
 
@@ -34,11 +35,12 @@ Resampler = Callable[[ArrayLike, np.random.Generator, "int | None"], IntArray]
 
 
 def _cumsum(weights: ArrayLike) -> NDArray[np.float64]:
-    w = np.asarray(weights, dtype=float)
+    w = weights if isinstance(weights, np.ndarray) else np.asarray(weights, dtype=float)
     if w.ndim != 1 or w.size == 0:
         raise ValueError(f"weights must be a non-empty 1-D array, got shape {w.shape}")
-    c = np.cumsum(w)
-    if not (np.isfinite(c[-1]) and c[-1] > 0.0):
+    c = w.cumsum(dtype=np.float64)  # float32 weights accumulate in float64
+    total = float(c[-1])
+    if not (math.isfinite(total) and total > 0.0):
         raise ValueError("weights must be finite, non-negative and have a positive sum")
     return c
 
@@ -67,44 +69,28 @@ def sorted_uniforms(rng: np.random.Generator, n: int) -> NDArray[np.float64]:
     return s[:-1] / s[-1]
 
 
-def multinomial(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
-    """Roulette-wheel (multinomial) resampling: ``n`` independent draws ∝ weights.
-
-    The uniforms come sorted (:func:`sorted_uniforms`): the multiset of
-    indices has the multinomial distribution; the indices come out sorted.
-    """
-    c = _cumsum(weights)
-    n = c.size if n is None else int(n)
-    return indices_from_positions(c, sorted_uniforms(rng, n))
+def multinomial_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
+    """:func:`multinomial` from the cumulative sum ``c`` ``(N,)`` of the weights."""
+    s = np.cumsum(rng.standard_exponential(n + 1))
+    pos = s[:-1]
+    pos *= c[-1] / s[-1]  # sorted U(0, 1) order statistics times the total
+    idx = np.searchsorted(c, pos, side="right")
+    return np.minimum(idx, c.size - 1, out=idx)
 
 
-def systematic(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
-    """Systematic resampling: one uniform offset, ``n`` positions exactly ``1/n`` apart.
-
-    Particle ``i`` gets ``floor(n·w_i)`` or ``ceil(n·w_i)`` copies.
-    """
-    c = _cumsum(weights)
-    n = c.size if n is None else int(n)
+def systematic_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
+    """:func:`systematic` from the cumulative sum ``c`` ``(N,)`` of the weights."""
     return indices_from_positions(c, (rng.random() + np.arange(n)) / n)
 
 
-def stratified(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
-    """Stratified resampling: one uniform in each of ``n`` equal strata of ``[0, 1)``."""
-    c = _cumsum(weights)
-    n = c.size if n is None else int(n)
+def stratified_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
+    """:func:`stratified` from the cumulative sum ``c`` ``(N,)`` of the weights."""
     return indices_from_positions(c, (rng.random(n) + np.arange(n)) / n)
 
 
-def residual(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
-    """Residual resampling (Liu & Chen 1998), fixing filterpy's residual bug.
-
-    Particle ``i`` first gets ``floor(n·w_i)`` copies deterministically; the
-    remaining ``n - Σ floor(n·w_i)`` are drawn multinomially from the residual
-    weights ``n·w_i - floor(n·w_i)`` (filterpy uses ``w_i - floor(n·w_i)``).
-    """
-    c = _cumsum(weights)
-    w = np.asarray(weights, dtype=float) / c[-1]
-    n = c.size if n is None else int(n)
+def residual_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
+    """:func:`residual` from the cumulative sum ``c`` ``(N,)`` of the weights."""
+    w = np.diff(c, prepend=0.0) / c[-1]
     nw = n * w
     copies = np.floor(nw).astype(np.int64)
     det = np.repeat(np.arange(w.size, dtype=np.int64), copies)
@@ -118,11 +104,56 @@ def residual(weights: ArrayLike, rng: np.random.Generator, n: int | None = None)
     return np.concatenate([det, indices_from_positions(rc, rng.random(rest))])
 
 
+def multinomial(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
+    """Roulette-wheel (multinomial) resampling: ``n`` independent draws ∝ weights.
+
+    The uniforms come sorted (:func:`sorted_uniforms`, scaled to the weight
+    total in the same step): the multiset of indices has the multinomial
+    distribution; the indices come out sorted.
+    """
+    c = _cumsum(weights)
+    return multinomial_cumsum(c, rng, c.size if n is None else int(n))
+
+
+def systematic(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
+    """Systematic resampling: one uniform offset, ``n`` positions exactly ``1/n`` apart.
+
+    Particle ``i`` gets ``floor(n·w_i)`` or ``ceil(n·w_i)`` copies.
+    """
+    c = _cumsum(weights)
+    return systematic_cumsum(c, rng, c.size if n is None else int(n))
+
+
+def stratified(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
+    """Stratified resampling: one uniform in each of ``n`` equal strata of ``[0, 1)``."""
+    c = _cumsum(weights)
+    return stratified_cumsum(c, rng, c.size if n is None else int(n))
+
+
+def residual(weights: ArrayLike, rng: np.random.Generator, n: int | None = None) -> IntArray:
+    """Residual resampling (Liu & Chen 1998), fixing filterpy's residual bug.
+
+    Particle ``i`` first gets ``floor(n·w_i)`` copies deterministically; the
+    remaining ``n - Σ floor(n·w_i)`` are drawn multinomially from the residual
+    weights ``n·w_i - floor(n·w_i)`` (filterpy uses ``w_i - floor(n·w_i)``).
+    """
+    c = _cumsum(weights)
+    return residual_cumsum(c, rng, c.size if n is None else int(n))
+
+
 RESAMPLERS: dict[str, Resampler] = {
     "multinomial": multinomial,
     "systematic": systematic,
     "stratified": stratified,
     "residual": residual,
+}
+CumsumResampler = Callable[[NDArray[np.float64], np.random.Generator, int], IntArray]
+# The same schemes from a precomputed cumulative sum of the weights (the filter's hot path).
+CUMSUM_RESAMPLERS: dict[str, CumsumResampler] = {
+    "multinomial": multinomial_cumsum,
+    "systematic": systematic_cumsum,
+    "stratified": stratified_cumsum,
+    "residual": residual_cumsum,
 }
 
 

@@ -169,7 +169,7 @@ def test_preprocessing_shares_the_budget_and_keeps_the_best_batch() -> None:
 
 
 def test_variant_pass_counts() -> None:
-    assert [FilterConfig(variant=v).passes for v in VARIANTS] == [1, 2, 3, 3, 1]
+    assert [FilterConfig(variant=v).passes for v in VARIANTS] == [1, 2, 3, 3, 1, 1]
     assert FilterConfig(variant="standard").zero_motion == 0
     assert FilterConfig(variant="kld").alphas == (0.001, 0.1)
     assert FilterConfig(variant="triple").alphas == (0.0, 0.0)

@@ -14,10 +14,15 @@ from pathlib import Path
 import numpy as np
 
 from msl_localization.errors import EXIT_INVALID_INPUT
-from msl_localization.filters import VARIANTS
+from msl_localization.filters import VARIANTS, FilterConfig
 from msl_localization.locbench.data import Setting, Trajectories
 from msl_localization.locbench.plots import plot_errors, plot_trajectories
-from msl_localization.locbench.report import markdown_table
+from msl_localization.locbench.report import (
+    calibration_table,
+    criteria_table,
+    markdown_table,
+    paired_table,
+)
 from msl_localization.locbench.run import Plan, base_config, run_filter, run_trajectory
 from msl_localization.locbench.sim import settings, simulate, simulate_route
 from msl_localization.locbench.stats import summarize
@@ -38,6 +43,11 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--ref-trajectories", type=int, default=None, help="per setting (default 10)")
     ap.add_argument(
         "--jobs", type=int, default=None, help="worker processes (default 2; 1 with --quick)"
+    )
+    ap.add_argument(
+        "--candidate",
+        default=FilterConfig().variant,
+        help="variant checked against the done-when criteria (default: the default variant)",
     )
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--out", type=Path, default=Path("locbench_out"))
@@ -72,6 +82,8 @@ def check_options(a: argparse.Namespace) -> Options | str:
     jobs = a.jobs if a.jobs is not None else (1 if a.quick else 2)
     sts = [s for s in settings(a.quick) if s.name in a.settings.split(",")]
     bad = [v for v in variants if v not in VARIANTS]
+    if a.candidate not in VARIANTS:
+        bad.append(a.candidate)
     if bad or not sts or n_traj < 1 or jobs < 1 or any(b < 16 for b in budgets):
         return (
             f"variants {bad or 'ok'}, settings {a.settings!r}, "
@@ -161,6 +173,19 @@ def routed_demos(opts: Options, plan: Plan, quick: bool, out: Path) -> list[str]
     return lines
 
 
+def extra_tables(rows: list[dict], summary: list[dict], candidate: str) -> str:
+    """Calibration per variant; the done-when checks and paired tests of ``candidate``."""
+    out = ["### Calibration: error inside the published covariance ellipse", "",
+           calibration_table(summary)]
+    if candidate in {r["variant"] for r in rows}:
+        table, ok = criteria_table(summary, candidate)
+        out += [f"### Done-when checks of `{candidate}`", "", table,
+                f"All checks {'pass' if ok else 'do NOT pass'}.", "",
+                f"### Paired per-trajectory comparison of `{candidate}`", "",
+                paired_table(rows, candidate, ("standard", "kld"))]
+    return "\n".join(out) + "\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``msl-locbench``; returns the exit code."""
     a = parse_args(argv)
@@ -191,6 +216,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"msl-locbench: {opts.n_traj} trajectories per setting, budgets {budgets}, "
         f"seed {a.seed}, {opts.jobs} worker(s), {elapsed:.0f} s wall.\n\n"
         + markdown_table(summary, refs, opts.ref_n)
+        + extra_tables(rows, summary, a.candidate)
     )
     (a.out / "summary.md").write_text(md)
     if not a.no_plots:

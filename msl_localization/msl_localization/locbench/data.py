@@ -66,8 +66,15 @@ class Trajectories:
 
 @dataclass
 class RunResult:
-    """Per-tick estimates and timing of one filter run."""
+    """Per-tick estimates, published covariances and timing of one filter run.
+
+    ``cov_xy`` / ``particle_cov_xy`` ``(T+1, 3)``: ``(c_xx, c_xy, c_yy)`` m² of
+    the published covariance and of the particle set's own covariance (the
+    same unless the filter floored it); NaN before the first estimate.
+    """
 
     est: np.ndarray  # (T+1, 3)
     update_s: np.ndarray  # (T+1,) wall seconds of predict + update per tick
     n_particles: np.ndarray  # (T+1,)
+    cov_xy: np.ndarray | None = None  # (T+1, 3)
+    particle_cov_xy: np.ndarray | None = None  # (T+1, 3)

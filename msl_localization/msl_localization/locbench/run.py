@@ -31,20 +31,32 @@ def run_filter(
     pf = ParticleFilter(tr.grid_map, config, rng)
     n = tr.truth.shape[1]
     est = np.full((n, 3), np.nan)
+    cov = np.full((n, 3), np.nan)
+    pcov = np.full((n, 3), np.nan)
     times = np.zeros(n)
     counts = np.zeros(n, dtype=np.int64)
     last = np.array([tr.grid_map.width / 2, tr.grid_map.height / 2, 0.0])
+    last_c = last_p = (np.nan, np.nan, np.nan)
     for k in range(n):
         reading = readings[k]
         t0 = time.perf_counter()
         if k:
             pf.predict(tr.odom_delta[w, k], tr.dt)
         if reading is not None:
-            last = pf.update(reading).pose
-        times[k] = time.perf_counter() - t0
+            e = pf.update(reading)
+            times[k] = time.perf_counter() - t0
+            last = e.pose
+            c = e.cov
+            last_c = (c[0, 0], c[0, 1], c[1, 1])
+            p = e.particle_cov if e.particle_cov is not None else c
+            last_p = (p[0, 0], p[0, 1], p[1, 1])
+        else:
+            times[k] = time.perf_counter() - t0
         est[k] = last
+        cov[k] = last_c
+        pcov[k] = last_p
         counts[k] = pf.particles.shape[0]
-    return RunResult(est, times, counts)
+    return RunResult(est, times, counts, cov, pcov)
 
 
 def base_config() -> FilterConfig:

@@ -11,6 +11,40 @@ from msl_localization.filters import VARIANTS
 from msl_localization.locbench.data import RunResult, Trajectories
 
 TRACK_AFTER_S = 2.0  # tracking RMSE ignores the global-localization transient
+CHI2_2D_95 = 5.991464547107979  # chi²(2) 95 % quantile: the 95 % error ellipse
+CHI2_2D_2SIGMA = 4.0  # the "2σ" ellipse: holds 1 - e^-2 = 86.5 % of a calibrated Gaussian
+
+
+def mahalanobis2(err_xy: np.ndarray, cov_xy: np.ndarray) -> np.ndarray:
+    """Squared Mahalanobis distance ``(T,)`` of errors ``(T, 2)`` under ``(c_xx, c_xy, c_yy)``.
+
+    ``inf`` where the covariance is singular (and the error not zero), NaN
+    where it is unknown.
+    """
+    a, b, c = cov_xy[:, 0], cov_xy[:, 1], cov_xy[:, 2]
+    e0, e1 = err_xy[:, 0], err_xy[:, 1]
+    det = a * c - b * b
+    q = c * e0 * e0 - 2.0 * b * e0 * e1 + a * e1 * e1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d2 = np.where(det > 0, q / np.where(det > 0, det, 1.0), np.where(q > 0, np.inf, 0.0))
+    return np.where(np.isfinite(a), d2, np.nan)
+
+
+def inside_fraction(d2: np.ndarray, limit: float) -> float:
+    """Fraction of the known ``d2`` values ``<= limit`` (NaN if none is known)."""
+    known = d2[~np.isnan(d2)]
+    return float(np.mean(known <= limit)) if known.size else math.nan
+
+
+def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score interval (default 95 %) of a rate ``k / n``."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1.0 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, mid - half), min(1.0, mid + half))
 
 
 def first_time_staying_below(err: np.ndarray, limit: float, dt: float) -> float:
@@ -51,6 +85,15 @@ def metrics(tr: Trajectories, w: int, res: RunResult) -> dict[str, float]:
     if tr.kidnap_tick is not None:
         post = err[tr.kidnap_tick :]
         out["recovery_s"] = first_time_staying_below(post, m.resolution, tr.dt)
+    exy = res.est[:t, :2] - truth[:t, :2]
+    for name, cov in (("", res.cov_xy), ("_particles", res.particle_cov_xy)):
+        if cov is None:
+            d2 = np.full(t, np.nan)
+        else:
+            d2 = mahalanobis2(exy, cov[:t])
+        out[f"in95{name}"] = inside_fraction(d2, CHI2_2D_95)
+        out[f"in2sigma{name}"] = inside_fraction(d2, CHI2_2D_2SIGMA)
+        out[f"first_in95{name}"] = float(d2[0] <= CHI2_2D_95) if not np.isnan(d2[0]) else math.nan
     return out
 
 
@@ -59,6 +102,12 @@ def _nanmedian(x: Sequence[float]) -> float:
     a = np.asarray(x, dtype=float)
     a = a[np.isfinite(a)]
     return float(np.median(a)) if a.size else math.nan
+
+
+def _nanmean(x: Sequence[float]) -> float:
+    a = np.asarray(x, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.mean(a)) if a.size else math.nan
 
 
 def summarize(rows: list[dict], refs: dict[str, dict[int, float]]) -> list[dict]:
@@ -103,6 +152,12 @@ def summarize(rows: list[dict], refs: dict[str, dict[int, float]]) -> list[dict]
                     np.mean([r["track_rmse"] for r in rs]) / np.mean([r["crb_rms"] for r in rs])
                 ),
                 "ratio_to_ref": ref_ratio,
+                "recovered_runs": int(np.sum(np.isfinite(rec))) if rs[0]["kidnap"] else -1,
+                "in95": _nanmean([r["in95"] for r in rs]),
+                "in2sigma": _nanmean([r["in2sigma"] for r in rs]),
+                "first_in95": _nanmean([r["first_in95"] for r in rs]),
+                "in95_particles": _nanmean([r["in95_particles"] for r in rs]),
+                "first_in95_particles": _nanmean([r["first_in95_particles"] for r in rs]),
             }
         )
     return out
