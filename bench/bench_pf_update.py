@@ -1,15 +1,25 @@
 """Time one particle-filter step (predict + update), 1,000 particles, four beacons.
 
-Target (issue 4): at most 0.5 ms per step for the vectorised filter on this
-machine. Printed next to a pure-Python loop version of the same step (same
-models: odometry motion with noise, range mixture likelihood, map check,
-roulette-wheel resampling, mean/covariance with circular yaw) measured in the
-same run, because the machine is shared and absolute timings drift.
+Target (issues 4, 11): at most 0.5 ms per step for every variant on this
+machine. Printed next to a pure-Python loop version of the ``standard`` step
+(same models: odometry motion with noise, range mixture likelihood, map
+check, roulette-wheel resampling, mean/covariance with circular yaw)
+measured in the same run, because the machine is shared and absolute
+timings drift.
 
-    python bench/bench_pf_update.py [--particles 1000] [--steps 2000]
+    python bench/bench_pf_update.py [--particles 1000] [--steps 2000] [--rounds 3]
 
-Prints, per variant, the median and the 10th percentile of the wall time per
-step, and the speed-up over the loop version.
+Method: every variant runs on the same readings and odometry (a slow
+straight path with noisy increments, so the general motion path is timed);
+the variants' steps are interleaved one by one (the order alternates), so a
+change of the machine's load hits all of them alike; the loop baseline is
+timed every ``steps / loop-steps`` steps of the same run. Each round prints,
+per variant, the median and the 10th percentile of the wall time per step
+and the speed-up over the loop; the last lines give the spread of the
+medians over the rounds. ``kld`` runs at its steady-state set size (it
+adapts ``n`` below the maximum once converged); ``preprocessed_triple`` at
+its default budget runs ``N/4`` particles, so it is also timed with
+``4·N`` (``N`` running).
 """
 
 from __future__ import annotations
@@ -17,6 +27,7 @@ from __future__ import annotations
 import argparse
 import bisect
 import math
+import os
 import random
 import time
 
@@ -26,6 +37,7 @@ from msl_localization.filters import VARIANTS, FilterConfig, ParticleFilter
 from msl_localization.models import BeaconReading, GridMap, MotionNoise
 
 BEACONS = np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 20.0], [0.0, 20.0]])
+TARGET_MS = 0.5
 
 
 def world() -> GridMap:
@@ -104,66 +116,103 @@ class LoopFilter:
         return mx, my, yaw
 
 
-def readings(n: int, rng: np.random.Generator) -> list[BeaconReading]:
-    """Readings along a slow straight path (x from 3 to 8 m at y = 15.5 m)."""
+def scenario(n: int, rng: np.random.Generator) -> tuple[list[BeaconReading], np.ndarray]:
+    """Readings along a slow straight path (x from 3 to 8 m at y = 15.5 m) and the
+    odometry increments ``(n, 3)`` between them (forward motion plus small noise)."""
     out = []
     for k in range(n):
         xy = np.array([3.0 + 5.0 * k / n, 15.5])
         d = np.hypot(*(xy - BEACONS).T) + rng.normal(0, 0.2, 4)
         out.append(BeaconReading.make("range", BEACONS, d, 0.2, outlier_prob=0.05,
                                       max_range=36.1))
+    delta = np.column_stack([
+        np.full(n, 5.0 / n) + rng.normal(0, 1e-3, n),
+        rng.normal(0, 1e-3, n),
+        rng.normal(0, 2e-3, n),
+    ])
+    return out, delta
+
+
+def filters(m: GridMap, n: int) -> dict[str, ParticleFilter]:
+    """One filter per variant (seeded), plus ``preprocessed_triple`` at a 4·n budget."""
+    out = {v: ParticleFilter(m, FilterConfig(variant=v, n_particles=n), np.random.default_rng(2))
+           for v in VARIANTS}
+    out[f"preprocessed_triple 4x{n}"] = ParticleFilter(
+        m, FilterConfig(variant="preprocessed_triple", n_particles=4 * n),
+        np.random.default_rng(2))
     return out
 
 
-def time_steps(pf: ParticleFilter, rd: list[BeaconReading], delta: np.ndarray) -> np.ndarray:
-    pf.update(rd[0])
-    out = np.empty(len(rd) - 1)
-    for k in range(1, len(rd)):
-        t0 = time.perf_counter()
-        pf.predict(delta, 0.1)
-        pf.update(rd[k])
-        out[k - 1] = time.perf_counter() - t0
-    return out
+def one_round(m: GridMap, a: argparse.Namespace, seed: int) -> tuple[float, dict[str, np.ndarray],
+                                                                      dict[str, float]]:
+    """One interleaved run: loop median (ms), per-variant step times (ms), mean set sizes."""
+    rng = np.random.default_rng(seed)
+    rd, delta = scenario(a.steps + a.warmup + 1, rng)
+    pfs = filters(m, a.particles)
+    names = list(pfs)
+    loop = LoopFilter(m.grid, 1.0, a.particles, seed=seed)
+    loop_every = max(1, a.steps // a.loop_steps)
+    times = {v: np.empty(a.steps) for v in names}
+    sizes = {v: 0.0 for v in names}
+    loop_t: list[float] = []
+    for pf in pfs.values():
+        pf.update(rd[0])
+    pc = time.perf_counter
+    for k in range(1, a.steps + a.warmup + 1):
+        d = delta[k]
+        r = rd[k]
+        j = k - 1 - a.warmup
+        for name in names if k % 2 else reversed(names):
+            pf = pfs[name]
+            t0 = pc()
+            pf.predict(d, 0.1)
+            pf.update(r)
+            t = pc() - t0
+            if j >= 0:
+                times[name][j] = t * 1e3
+                sizes[name] += pf.particles.shape[0] / a.steps
+        if j >= 0 and j % loop_every == 0 and len(loop_t) < a.loop_steps:
+            z = r.values.tolist()
+            t0 = pc()
+            loop.step(tuple(d.tolist()), 0.1, z, 0.2, 0.05, 36.1)
+            loop_t.append((pc() - t0) * 1e3)
+    return float(np.median(loop_t)), times, sizes
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--particles", type=int, default=1000)
-    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--steps", type=int, default=2000, help="timed steps per variant and round")
+    ap.add_argument("--warmup", type=int, default=100)
     ap.add_argument("--loop-steps", type=int, default=30)
+    ap.add_argument("--rounds", type=int, default=3)
     a = ap.parse_args()
     m = world()
-    rng = np.random.default_rng(0)
-    rd = readings(a.steps + 1, rng)
-    delta = np.array([5.0 / a.steps, 0.0, 0.0])
-
-    loop = LoopFilter(m.grid, 1.0, a.particles, seed=1)
-    lt = []
-    for k in range(a.loop_steps):
-        z = rd[k + 1].values.tolist()
-        t0 = time.perf_counter()
-        loop.step(tuple(delta), 0.1, z, 0.2, 0.05, 36.1)
-        lt.append(time.perf_counter() - t0)
-    loop_ms = float(np.median(lt)) * 1e3
-
-    print(f"one step (predict + update), {a.particles} particles, 4 beacons, "
-          f"{a.steps} steps per variant; wall time per step")
-    print(f"  {'python loop (standard)':28s} median {loop_ms:8.3f} ms   ({a.loop_steps} steps)")
-    for variant in VARIANTS:
-        cfg = FilterConfig(variant=variant, n_particles=a.particles)
-        # preprocessed_triple runs with a quarter of the budget; time it at the full N too
-        pf = ParticleFilter(m, cfg, np.random.default_rng(2))
-        t = time_steps(pf, rd, delta)
-        med, p10 = float(np.median(t)) * 1e3, float(np.percentile(t, 10)) * 1e3
-        flag = ("ok" if med <= 0.5 else "OVER 0.5 ms") if variant == "standard" else ""
-        print(f"  {variant:28s} median {med:8.3f} ms   p10 {p10:6.3f} ms   "
-              f"{loop_ms / med:6.0f}x faster than the loop  {flag}")
-    cfg = FilterConfig(variant="preprocessed_triple", n_particles=4 * a.particles)
-    t = time_steps(ParticleFilter(m, cfg, np.random.default_rng(2)), rd, delta)
-    med = float(np.median(t)) * 1e3
-    print(f"  {'preprocessed_triple 4x' + str(a.particles):28s} median {med:8.3f} ms   "
-          f"p10 {float(np.percentile(t, 10)) * 1e3:6.3f} ms   {loop_ms / med:6.0f}x faster "
-          f"than the loop  (running set {cfg.running_particles})")
+    print(f"one step (predict + update), {a.particles} particles, 4 beacons, {a.steps} steps "
+          f"per variant and round, interleaved; wall time per step; load average "
+          f"{os.getloadavg()[0]:.1f} at the start")
+    medians: dict[str, list[float]] = {}
+    loops: list[float] = []
+    for rnd in range(a.rounds):
+        loop_ms, times, sizes = one_round(m, a, seed=rnd + 1)
+        loops.append(loop_ms)
+        print(f"round {rnd + 1}: python loop (standard) median {loop_ms:8.3f} ms "
+              f"({a.loop_steps} steps)")
+        for name, t in times.items():
+            med, p10 = float(np.median(t)), float(np.percentile(t, 10))
+            medians.setdefault(name, []).append(med)
+            flag = "ok" if med <= TARGET_MS else f"OVER {TARGET_MS} ms"
+            print(f"  {name:26s} median {med:6.3f} ms  p10 {p10:6.3f} ms  "
+                  f"{loop_ms / med:5.0f}x faster than the loop  n={sizes[name]:6.0f}  {flag}")
+    print(f"over {a.rounds} rounds (load average now {os.getloadavg()[0]:.1f}): loop median "
+          f"{min(loops):.2f}–{max(loops):.2f} ms")
+    worst = 0.0
+    for name, meds in medians.items():
+        worst = max(worst, max(meds)) if "4x" not in name else worst
+        print(f"  {name:26s} median {min(meds):6.3f}–{max(meds):6.3f} ms   "
+              f"{min(loops) / max(meds):4.0f}–{max(loops) / min(meds):4.0f}x the loop")
+    print(f"slowest variant (default budgets), worst round: {worst:.3f} ms "
+          f"({'within' if worst <= TARGET_MS else 'OVER'} {TARGET_MS} ms)")
 
 
 if __name__ == "__main__":

@@ -112,9 +112,11 @@ from msl_localization.models import (
     MeasurementModel,
     MotionNoise,
     PreparedReading,
-    likelihood,
+    cos_sin_rows,
+    likelihood32,
     log_likelihood,
     motion_variance,
+    motion_work,
     prepare_reading,
     reading_information,
     sample_motion,
@@ -325,25 +327,30 @@ def _ones(n: int, dtype: type) -> NDArray:
 
 
 def _summary(
-    particles: FloatArray, weights: ArrayLike | None = None
-) -> tuple[Estimate, FloatArray]:
-    """Estimate and the spread ``(3,)`` (max − min of x, y and the yaw residuals)."""
+    particles: FloatArray,
+    weights: ArrayLike | None = None,
+    cs_out: NDArray[np.float32] | None = None,
+) -> tuple[Estimate, FloatArray, NDArray[np.float32]]:
+    """Estimate, spread ``(3,)`` (max − min of x, y and the yaw residuals) and ``cos_sin``.
+
+    ``cos_sin`` ``(2, N)`` float32: cos and sin of the particles' yaws
+    (:func:`msl_localization.models.cos_sin_rows`, into ``cs_out`` if
+    given), reused by the next motion.
+    """
     q = particles.T  # (3, N) view: contiguous rows in the filter's layout
     n = q.shape[1]
-    th32 = q[2].astype(np.float32)  # float32 trig (SIMD)
-    sn = np.sin(th32)
-    cs = np.cos(th32, out=th32)
+    cs = cos_sin_rows(q[2], cs_out)  # float32 trig (SIMD)
     if weights is None:
         mx, my = (q[:2] @ _ones(n, np.float64)).tolist()
         mx /= n
         my /= n
-        o32 = _ones(n, np.float32)
-        yaw = math.atan2(float(sn @ o32), float(cs @ o32))
+        c, s = (cs @ _ones(n, np.float32)).tolist()
     else:
         w = np.asarray(weights, dtype=float)
         w = w / w.sum()
         mx, my = (q[:2] @ w).tolist()
-        yaw = math.atan2(float(sn @ w), float(cs @ w))
+        c, s = (cs @ w).tolist()
+    yaw = math.atan2(s, c)
     mean = np.array([[mx], [my], [yaw]])
     r = q - mean
     hi = r.max(axis=1)
@@ -359,7 +366,7 @@ def _summary(
     else:
         cov = (r * w) @ r.T
     hi -= lo
-    return Estimate(mean[:, 0], cov), hi
+    return Estimate(mean[:, 0], cov), hi, cs
 
 
 def estimate(particles: FloatArray, weights: ArrayLike | None = None) -> Estimate:
@@ -390,6 +397,12 @@ def floor_covariance(
     c = cov.tolist()
     a, b, d = c[0][0], c[0][1], c[1][1]
     f11, f12, f22 = floor_xy
+    raise_yaw = c[2][2] < floor_yaw
+    # fast path: the smallest eigenvalue of C_xy is at least the largest of F
+    if not raise_yaw and 0.5 * (a + d) - math.hypot(0.5 * (a - d), b) >= 0.5 * (
+        f11 + f22
+    ) + math.hypot(0.5 * (f11 - f22), f12):
+        return cov
     l11 = math.sqrt(f11)
     l21 = f12 / l11
     l22 = math.sqrt(max(f22 - l21 * l21, 1e-12 * f22))
@@ -402,7 +415,6 @@ def floor_covariance(
     h = 0.5 * (w11 + w22)
     g = math.hypot(0.5 * (w11 - w22), w12)
     lo, hi = h - g, h + g  # eigenvalues of W
-    raise_yaw = c[2][2] < floor_yaw
     if lo >= 1.0 and not raise_yaw:
         return cov
     out = cov.copy()
@@ -442,7 +454,7 @@ def information_floor(
 
 def take_rows(p: FloatArray, idx: NDArray[np.int64]) -> FloatArray:
     """``p[idx]`` for particles ``(N, 3)``, returned with contiguous columns."""
-    return np.take(p.T, idx, axis=1).T
+    return p.T.take(idx, axis=1).T
 
 
 def kld_bound(k: ArrayLike, epsilon: float, z: float) -> FloatArray:
@@ -527,27 +539,30 @@ def tempering_step(logl: FloatArray, remaining: float, target: float) -> float:
 
 
 class FreeLookup:
-    """``free(particles)`` ``(N,)`` float32: 1 where a particle lies in a free cell, else 0.
+    """``free(xy32)`` ``(N,)`` float32: 1 where a position lies in a free cell, else 0.
 
-    The same cells as :meth:`GridMap.is_free` (off the map, NaN = not free),
-    with fewer array operations (a padded float32 table, scale and offset
-    folded) on the filter's hot path.
+    The cells of :meth:`GridMap.is_free` (off the map and NaN = not free),
+    from float32 positions ``(2, N)`` (the likelihood's own copy, so the hot
+    path casts once) and a padded table. float32 resolves 1e-4 of a cell on
+    maps up to ~1,000 cells across: only a position that close to a cell
+    border can be classified differently from the float64 lookup.
     """
 
     def __init__(self, grid_map: GridMap) -> None:
         m = grid_map
-        self._table = np.pad(~m.grid, 1, constant_values=False).ravel().astype(np.float32)
-        self._scale = np.float32(1.0 / m.resolution)
+        f32 = np.float32
+        self._table = np.pad(~m.grid, 1, constant_values=False).ravel().astype(f32)
+        self._scale = f32(1.0 / m.resolution)
         # cell (c, r) of the map sits at (c + 1, r + 1) of the padded table
         self._offset = np.array(
-            [[1.0 - m.origin[0] / m.resolution], [1.0 - m.origin[1] / m.resolution]]
+            [[1.0 - m.origin[0] / m.resolution], [1.0 - m.origin[1] / m.resolution]], dtype=f32
         )
-        self._hi = np.array([[m.cols + 1.0], [m.rows + 1.0]])
+        self._hi = np.array([[m.cols + 1.0], [m.rows + 1.0]], dtype=f32)
         self._stride = m.cols + 2
 
-    def __call__(self, particles: FloatArray) -> NDArray[np.float32]:
-        """Free-cell indicator of particles ``(N, 2+)`` (contiguous columns fastest)."""
-        f = particles.T[:2] * float(self._scale)
+    def __call__(self, xy32: NDArray[np.float32]) -> NDArray[np.float32]:
+        """Free-cell indicator ``(N,)`` of float32 positions ``(2, N)``."""
+        f = xy32 * self._scale
         f += self._offset
         np.maximum(f, 0.0, out=f)  # left of / below the map -> the padding (NaN stays)
         np.fmin(f, self._hi, out=f)  # right of / above the map, NaN -> the padding
@@ -578,6 +593,8 @@ class ParticleFilter:
         self.config = config
         self.rng = rng
         self._draw = CUMSUM_RESAMPLERS[config.resampler]
+        self._passes = config.passes
+        self._tempered = config.tempered
         self._free = FreeLookup(grid_map)
         self._bin_yaw = math.radians(config.kld_bin_yaw_deg)
         self._alphas = config.alphas
@@ -602,7 +619,11 @@ class ParticleFilter:
         self._uniform_prior = False
         # Roughening std (3,) decided at the last correction, applied with the
         # next motion (same distribution, no extra random draws).
-        self._rough_sigma: FloatArray | None = None
+        self._rough_sigma: tuple[float, float, float] | None = None
+        # motion work arrays per set size; rows 3-4 of ``_work[n]`` hold cos and sin of
+        # the yaws of the particle array ``_cs_for`` (written by the last estimate)
+        self._work: dict[int, NDArray[np.float32]] = {}
+        self._cs_for: FloatArray | None = None
         # Variance (x, y, yaw) of the noise the filter added since the last
         # update: the Q of the covariance floor.
         self._q = [math.inf, math.inf, math.inf]
@@ -610,7 +631,8 @@ class ParticleFilter:
         self._prep: PreparedReading | None = None
         self._geom_cache: dict = {}
         self._kld_table: NDArray[np.int64] | None = None
-        self._kld_bounds: FloatArray | None = None
+        self._kld_need: FloatArray | None = None
+        self._kld_offset_t = 0
 
     # ----------------------------------------------------------- state control
 
@@ -670,13 +692,17 @@ class ParticleFilter:
         """
         if self._global_pending:
             return
-        d = tuple(np.asarray(delta, dtype=float).tolist())
+        d = tuple(delta.tolist() if isinstance(delta, np.ndarray) else map(float, delta))
         if self._yaw_unobserved and (d[0] != 0.0 or d[1] != 0.0):
             self._yaw_unobserved = False  # from now on motion informs the heading
         rough = self._rough_sigma
         self._add_noise(*motion_variance(d, dt, self.config.motion), rough)
-        self.particles = sample_motion(self.particles, d, dt, self.config.motion, self.rng, rough)
+        p = self.particles
+        work = self._work_for(p.shape[0])
+        cs = None if self._cs_for is p else cos_sin_rows(p[:, 2], work[3:5])
+        self.particles = sample_motion(p, d, dt, self.config.motion, self.rng, rough, cs, work)
         self._rough_sigma = None
+        self._cs_for = None
 
     def update(self, reading: BeaconReading) -> Estimate:
         """Correct with one beacon reading; returns the new :class:`Estimate`.
@@ -727,8 +753,9 @@ class ParticleFilter:
         """
         pr = self._prepared(reading)
         if pr.geometry.linear:
-            w = likelihood(particles, pr)
-            w *= self._free(particles)
+            q32 = particles.T[:2].astype(np.float32)
+            w = likelihood32(q32, pr)
+            w *= self._free(q32)
             return w, 0.0
         ll = self.log_weights(particles, reading)
         top = float(np.max(ll))
@@ -794,10 +821,10 @@ class ParticleFilter:
         if slow > 0:
             self._track_average(float(c[-1]) / n, scale, reading)
         self.last_stages = 1
-        if cfg.tempered and ess_fraction(w, float(c[-1])) < cfg.ess_threshold:
+        if self._tempered and ess_fraction(w, float(c[-1])) < cfg.ess_threshold:
             p = self._temper(p, w, scale, reading)
         else:
-            passes = cfg.passes
+            passes = self._passes
             if self._is_kld:
                 sel = self._kld_indices(p, c)
             else:
@@ -808,8 +835,9 @@ class ParticleFilter:
         self._uniform_prior = False
         if self._yaw_unobserved:
             p[:, 2] = rng.uniform(-np.pi, np.pi, p.shape[0])
-        est, spread = _summary(p)
-        if cfg.tempered:
+        work = self._work_for(p.shape[0])
+        est, spread, _ = _summary(p, None, work[3:5])
+        if self._tempered:
             est = self._mode_estimate(p, est, spread)
         if slow > 0 and self.w_slow > 0:
             prob = 1.0 - self.w_fast / self.w_slow
@@ -819,6 +847,7 @@ class ParticleFilter:
                 if k_inj:
                     p[inj] = self.map.sample_free_poses(k_inj, rng)
                     self.n_injected += k_inj
+                    work = None
         n = p.shape[0]
         kk = cfg.roughening_k
         if kk > 0 and n > 1:
@@ -828,7 +857,17 @@ class ParticleFilter:
         else:
             self._rough_sigma = None
         self.particles = p
+        self._cs_for = p if work is not None else None
         return est
+
+    def _work_for(self, n: int) -> NDArray[np.float32]:
+        """The motion work array for a set of ``n`` particles (kept per size)."""
+        w = self._work.get(n)
+        if w is None:
+            if len(self._work) > 8:
+                self._work.clear()
+            w = self._work[n] = motion_work(n)
+        return w
 
     def _track_average(self, mean: float, scale: float, reading: BeaconReading) -> None:
         """Augmented MCL: short- and long-term averages of the measurement likelihood.
@@ -887,7 +926,7 @@ class ParticleFilter:
             if self._uniform_prior:
                 p, logl = self._mh_moves(p, logl, beta, scale, reading)
                 continue
-            _, spread = _summary(p)
+            spread = _summary(p)[1]
             sig = cfg.roughening_k * spread * n ** (-1.0 / 3.0)  # (3,)
             if self._yaw_unobserved:
                 sig[2] = 0.0
@@ -1003,47 +1042,61 @@ class ParticleFilter:
         time), which is an iid sequence; the number of occupied bins after
         each prefix comes from the first time each bin is hit.
         """
-        cfg = self.config
-        nmax = cfg.n_particles
+        nmax = self.config.n_particles
         rng = self.rng
         s = np.cumsum(rng.standard_exponential(nmax + 1))
         pos = s[:-1]
         pos *= c[-1] / s[-1]
         idx = np.searchsorted(c, pos, side="right")
         np.minimum(idx, c.size - 1, out=idx)
-        t = rng.permutation(nmax)  # the time of each draw
-        keys = self._kld_keys(p)[idx]
+        order = rng.permutation(nmax)  # draw order[i] is made at time i
+        keys = self._kld_keys(take_rows(p, idx))[order]  # bins in time order
         table = self._kld_table
         if table is not None:
-            np.minimum.at(table, keys, t)
-            first_t = t[table[keys] == t]
-            table[keys] = nmax  # reset for the next call
+            # First hit per bin: this call's times are offset below every older
+            # entry of the table, so no reset is needed between calls.
+            self._kld_offset_t -= nmax
+            tt = self._kld_time + self._kld_offset_t
+            np.minimum.at(table, keys, tt)
+            k = (table[keys] == tt).cumsum()  # occupied bins after 1..nmax draws
         else:  # huge map: sort-based
-            by_time = np.empty(nmax, dtype=np.int64)
-            by_time[t] = keys
-            first_t = np.unique(by_time, return_index=True)[1]
-        k = np.cumsum(np.bincount(first_t, minlength=nmax))  # occupied bins after 1..nmax
-        n = np.arange(1, nmax + 1)
-        ok = (n >= self._kld_bounds[k]) & (n >= cfg.kld_min)
-        stop = int(np.argmax(ok)) + 1 if ok.any() else nmax
-        return idx[t < stop]
+            new = np.zeros(nmax, dtype=np.int64)
+            new[np.unique(keys, return_index=True)[1]] = 1
+            k = new.cumsum()
+        ok = k <= self._kld_kmax  # n = 1..nmax draws suffice for k bins
+        j = int(ok.argmax())
+        stop = j + 1 if ok[j] else nmax
+        return idx.take(order[:stop])
 
     def _kld_keys(self, p: FloatArray) -> NDArray[np.int64]:
-        """Dense bin index per particle (x, y, yaw bins over the map); builds the tables."""
+        """Dense bin index per particle ``(n, 3)`` (x, y, yaw bins over the map).
+
+        Only for particles on the map (the drawn ones: positive weight means a
+        free cell); builds the tables on first use.
+        """
         cfg = self.config
         m = self.map
         b = cfg.kld_bin_xy
-        nx = math.ceil(m.width / b) + 1
-        ny = math.ceil(m.height / b) + 1
-        nt = math.ceil(TWO_PI / self._bin_yaw) + 1
-        if self._kld_bounds is None:
-            self._kld_bounds = kld_bound(np.arange(cfg.n_particles + 1), cfg.kld_epsilon, cfg.kld_z)
+        if self._kld_need is None:
+            nx = math.ceil(m.width / b) + 1
+            self._kld_ny = ny = math.ceil(m.height / b) + 1
+            self._kld_nt = nt = math.ceil(TWO_PI / self._bin_yaw) + 1
+            nmax = cfg.n_particles
+            bounds = kld_bound(np.arange(nmax + 1), cfg.kld_epsilon, cfg.kld_z)
+            # draw count needed with k occupied bins: the Fox bound and the minimum
+            need = np.maximum(bounds, cfg.kld_min)  # nondecreasing in k
+            # the largest k for which n = 1..nmax draws suffice (-1: none)
+            self._kld_kmax = np.searchsorted(need, np.arange(1, nmax + 1), side="right") - 1
+            self._kld_need = need
+            self._kld_time = np.arange(nmax, dtype=np.int64)
             if nx * ny * nt <= _KLD_TABLE_MAX:
-                self._kld_table = np.full(nx * ny * nt, cfg.n_particles, dtype=np.int64)
-        q = p.T
-        f = (q[:2] - np.array([[m.origin[0]], [m.origin[1]]])) * (1.0 / b)
-        np.clip(f, 0.0, [[nx - 1], [ny - 1]], out=f)
-        ixy = f.astype(np.int64)
-        it = ((q[2] + math.pi) * (1.0 / self._bin_yaw)).astype(np.int64)
-        np.clip(it, 0, nt - 1, out=it)
-        return (ixy[0] * ny + ixy[1]) * nt + it
+                self._kld_table = np.full(nx * ny * nt, 1 << 62, dtype=np.int64)
+                self._kld_offset_t = 1 << 62
+            self._kld_scale = np.array([[1.0 / b], [1.0 / b], [1.0 / self._bin_yaw]])
+            self._kld_offset = np.array(
+                [[-m.origin[0] / b], [-m.origin[1] / b], [math.pi / self._bin_yaw]]
+            )
+            self._kld_coef = np.array([ny * nt, nt, 1], dtype=np.int64)
+        f = p.T * self._kld_scale
+        f += self._kld_offset  # >= 0 on the map; yaw in [-π, π] -> [0, nt - 1]
+        return self._kld_coef @ f.astype(np.int64)

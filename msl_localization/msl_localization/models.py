@@ -105,6 +105,25 @@ def odom_increment(prev: ArrayLike, curr: ArrayLike) -> FloatArray:
     )
 
 
+def cos_sin_rows(yaw: ArrayLike, out: NDArray[np.float32] | None = None) -> NDArray[np.float32]:
+    """``(2, N)`` float32: ``cos θ`` and ``sin θ = cos(θ - π/2)`` of yaws ``(N,)``, one cos call.
+
+    ``out``: a ``(2, N)`` float32 array to fill (returned).
+    """
+    th = np.asarray(yaw)
+    cs = np.empty((2, th.shape[0]), dtype=np.float32) if out is None else out
+    cs[0] = th
+    np.subtract(cs[0], np.float32(math.pi / 2), out=cs[1])
+    return np.cos(cs, out=cs)
+
+
+def motion_work(n: int) -> NDArray[np.float32]:
+    """A ``(6, n)`` float32 work array for :func:`sample_motion` (row 5 = 1)."""
+    w = np.empty((6, n), dtype=np.float32)
+    w[5] = 1.0
+    return w
+
+
 def motion_variance(delta: ArrayLike, dt: float, noise: MotionNoise) -> tuple[float, float]:
     """Variances ``(var_xy m², var_yaw rad²)`` of the motion noise of one increment.
 
@@ -126,6 +145,8 @@ def sample_motion(
     noise: MotionNoise,
     rng: np.random.Generator,
     extra_std: ArrayLike | None = None,
+    cos_sin: NDArray[np.float32] | None = None,
+    work: NDArray[np.float32] | None = None,
 ) -> FloatArray:
     """Move particles ``(N, 3)`` by a noisy body-frame odometry increment.
 
@@ -143,45 +164,38 @@ def sample_motion(
 
     Independent Gaussians on one axis add in variance, so one draw per axis
     and particle suffices (:func:`motion_variance`). The noise and the
-    rotated increment are computed in float32 (SIMD; ~1e-7 relative, far
-    below the noise itself) and added to the float64 poses. Returns a new
-    ``(N, 3)`` array with contiguous columns (Fortran order), the layout the
-    filter keeps; yaw in ``[-pi, pi]``.
+    rotated increment come from one float32 matrix product,
+    ``[σ_x z_x, σ_y z_y, σ_θ z_θ] + R(θ)·(dx, dy) + (0, 0, dyaw) =
+    A @ [z_x; z_y; z_θ; cos θ; sin θ; 1]`` (~1e-7 relative, far below the
+    noise itself), added to the float64 poses. ``cos_sin`` ``(2, N)``
+    float32: ``cos θ``, ``sin θ`` of the particles' yaws if the caller has
+    them. ``work``: a :func:`motion_work` array ``(6, N)`` to reuse; when
+    given with ``cos_sin=None`` its rows 3–4 must already hold them.
+    Returns a new ``(N, 3)`` array with contiguous columns (Fortran order),
+    the layout the filter keeps; yaw in ``[-pi, pi]``.
     """
     d0, d1, d2 = delta if isinstance(delta, tuple) else np.asarray(delta, dtype=float).tolist()
     n = particles.shape[0]
     var_xy, var_yaw = motion_variance((d0, d1, d2), dt, noise)
     ex = (0.0, 0.0, 0.0) if extra_std is None else extra_std
-    f32 = np.float32
-    sig = np.array(
-        [
-            [math.sqrt(var_xy + ex[0] ** 2)],
-            [math.sqrt(var_xy + ex[1] ** 2)],
-            [math.sqrt(var_yaw + ex[2] ** 2)],
-        ],
-        dtype=f32,
-    )
     q = particles.T  # (3, N) view
-    z = rng.standard_normal((3, n), dtype=f32)  # rows = columns of the (N, 3) result
-    z *= sig
-    if d0 != 0.0 or d1 != 0.0:
-        # Row 0 of ``cs`` is cos θ, row 1 is sin θ = cos(θ - π/2): one cos call.
-        cs = np.empty((2, n), dtype=f32)
-        cs[0] = q[2]
-        np.subtract(cs[0], f32(math.pi / 2), out=cs[1])
-        np.cos(cs, out=cs)
-        # x += cos·dx - sin·dy ; y += sin·dx + cos·dy
-        if d1 == 0.0:
-            cs *= f32(d0)
-            z[:2] += cs
-        else:
-            disp = cs * f32(d0)
-            disp += cs[::-1] * np.array([[-d1], [d1]], dtype=f32)
-            z[:2] += disp
-    out = z + q  # float64
+    if work is None:
+        work = motion_work(n)
+        if cos_sin is None:
+            cos_sin = cos_sin_rows(q[2])
+    if cos_sin is not None:
+        work[3:5] = cos_sin
+    rng.standard_normal(out=work[:3], dtype=np.float32)
+    a = np.array(
+        [
+            [math.sqrt(var_xy + ex[0] ** 2), 0.0, 0.0, d0, -d1, 0.0],
+            [0.0, math.sqrt(var_xy + ex[1] ** 2), 0.0, d1, d0, 0.0],
+            [0.0, 0.0, math.sqrt(var_yaw + ex[2] ** 2), 0.0, 0.0, d2],
+        ],
+        dtype=np.float32,
+    )
+    out = np.add(q, a @ work)  # float64 (3, N)
     yaw = out[2]
-    if d2 != 0.0:
-        yaw += d2
     yaw -= TWO_PI * np.rint(yaw * (1.0 / TWO_PI))
     return out.T
 
@@ -354,6 +368,7 @@ class ReadingGeometry(NamedTuple):
     ref32: NDArray[np.float32] | None  # (2, 1) reference position as float32
     floor32: np.float32  # eps / width
     beacons: tuple[tuple[float, float, float], ...]  # (x, y, value information 1/m²) per value
+    take: NDArray[np.intp]  # (K, 1) ``used`` as an index array
 
 
 class PreparedReading(NamedTuple):
@@ -415,6 +430,7 @@ def reading_geometry(
         ref32=None if ref is None else np.array([[ref[0]], [ref[1]]], dtype=f32),
         floor32=f32(floor),
         beacons=tuple(zip(bx, by, info, strict=True)),
+        take=np.array(used, dtype=np.intp).reshape(k, 1),
     )
 
 
@@ -445,7 +461,7 @@ def prepare_reading(
             geom = cache[key] = reading_geometry(reading, model, default_range)
     else:
         geom = reading_geometry(reading, model, default_range)
-    z = v[list(geom.used)].reshape(-1, 1)
+    z = v.take(geom.take)  # (K, 1)
     return PreparedReading(geom, z, z.astype(np.float32))
 
 
@@ -460,8 +476,12 @@ def likelihood(xy: FloatArray, prepared: PreparedReading) -> NDArray[np.float32]
     than float64); distances of tens of metres keep ~1e-5 m, far below the
     noise of the model.
     """
+    return likelihood32(xy.T[:2].astype(np.float32), prepared)
+
+
+def likelihood32(q: NDArray[np.float32], prepared: PreparedReading) -> NDArray[np.float32]:
+    """:func:`likelihood` from positions as float32 rows ``(2, N)`` (x and y)."""
     pr = prepared.geometry
-    q = xy.T[:2].astype(np.float32)  # (2, N)
     d = q[:, None, :] - pr.b32  # (2, K, N)
     d *= d
     r = d[0]
@@ -479,7 +499,7 @@ def likelihood(xy: FloatArray, prepared: PreparedReading) -> NDArray[np.float32]
     g = np.exp(r, out=r)
     g *= pr.gain32
     g += pr.floor32
-    return np.prod(g, axis=0)
+    return np.multiply.reduce(g, axis=0)
 
 
 def log_likelihood(

@@ -71,10 +71,10 @@ def sorted_uniforms(rng: np.random.Generator, n: int) -> NDArray[np.float64]:
 
 def multinomial_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
     """:func:`multinomial` from the cumulative sum ``c`` ``(N,)`` of the weights."""
-    s = np.cumsum(rng.standard_exponential(n + 1))
+    s = rng.standard_exponential(n + 1).cumsum()
     pos = s[:-1]
     pos *= c[-1] / s[-1]  # sorted U(0, 1) order statistics times the total
-    idx = np.searchsorted(c, pos, side="right")
+    idx = c.searchsorted(pos, side="right")
     return np.minimum(idx, c.size - 1, out=idx)
 
 
