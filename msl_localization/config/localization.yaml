@@ -3,7 +3,7 @@
 localization:
   ros__parameters:
     robots: [agent_0, agent_1, mdp_agent]   # robots to localize, one filter each
-    variant: preprocessed_triple  # standard | double | triple | preprocessed_triple | kld
+    variant: tempered_augmented   # standard | double | triple | preprocessed_triple | kld | tempered_augmented
     n_particles: 1000             # budget (kld: maximum; preprocessed_triple: shared by 4 batches)
     resampler: multinomial        # multinomial (roulette wheel) | systematic | stratified | residual
     roughening_k: 0.2             # Gordon et al. roughening constant K (0 = off)

@@ -67,7 +67,7 @@ class LocalizationConfig:
     """Parameters of the localization node (defaults mirrored in config/localization.yaml)."""
 
     robots: tuple[str, ...] = ("agent_0", "agent_1", "mdp_agent")  # robots to localize
-    variant: str = "preprocessed_triple"  # standard | double | triple | preprocessed_triple | kld
+    variant: str = "tempered_augmented"  # see filters.VARIANTS; docs/localization.md
     n_particles: int = 1000  # budget (kld: maximum; preprocessed_triple: shared by 4 batches)
     resampler: str = "multinomial"  # multinomial (roulette) | systematic | stratified | residual
     roughening_k: float = 0.2  # Gordon et al. roughening constant K (0 = off)

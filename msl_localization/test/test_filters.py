@@ -11,12 +11,25 @@ from msl_localization.errors import FilterConfigError
 from msl_localization.filters import (
     VARIANTS,
     FilterConfig,
+    FreeLookup,
     ParticleFilter,
     best_batch,
+    ess_fraction,
     estimate,
+    floor_covariance,
+    information_floor,
     kld_bound,
+    take_rows,
+    tempering_step,
 )
-from msl_localization.models import BeaconReading, GridMap, compose
+from msl_localization.models import (
+    BeaconReading,
+    GridMap,
+    MeasurementModel,
+    compose,
+    log_likelihood,
+    position_crb,
+)
 
 BEACONS = np.array([[0.0, 0.0], [12.0, 0.0], [12.0, 10.0], [0.0, 10.0]])
 
@@ -272,6 +285,10 @@ def test_reset_gaussian_places_the_cloud_at_the_given_pose() -> None:
         ({"roughening_k": -1.0}, "filter.roughening_k"),
         ({"kld_epsilon": 0.0}, "filter.kld_epsilon"),
         ({"alpha_slow": 0.2, "alpha_fast": 0.1}, "filter.alpha_fast"),
+        ({"ess_threshold": 1.0}, "filter.ess_threshold"),
+        ({"stage_ess": 0.0}, "filter.stage_ess"),
+        ({"max_stages": 0}, "filter.max_stages"),
+        ({"mcmc_moves": -1}, "filter.mcmc_moves"),
     ],
 )
 def test_invalid_config_names_the_field(kw: dict, field: str) -> None:
@@ -289,3 +306,251 @@ def test_config_from_dict_rejects_unknown_keys() -> None:
     with pytest.raises(FilterConfigError) as e:
         FilterConfig.from_dict({"particles": 10})
     assert e.value.field == "filter.particles"
+
+
+# ------------------------------------------------------------ honest covariance
+
+
+def random_spd(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
+    a = rng.normal(size=(n, n)) * scale
+    return a @ a.T + np.eye(n) * 1e-6 * scale
+
+
+def test_floored_covariance_dominates_both_the_particles_and_the_floor() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        c = random_spd(rng, 3, rng.uniform(0.01, 1.0))
+        f = random_spd(rng, 2, rng.uniform(0.01, 1.0))
+        f_yaw = float(rng.uniform(0, 0.5))
+        r = floor_covariance(c, (f[0, 0], f[0, 1], f[1, 1]), f_yaw)
+        np.testing.assert_allclose(r, r.T, atol=1e-12)
+        assert np.linalg.eigvalsh(r - c).min() > -1e-9  # R ⪰ C
+        assert np.linalg.eigvalsh(r[:2, :2] - f).min() > -1e-9  # R_xy ⪰ F
+        assert r[2, 2] >= f_yaw - 1e-12
+    # a covariance above the floor is published unchanged (the same object)
+    big = np.diag([1.0, 1.0, 1.0])
+    assert floor_covariance(big, (0.1, 0.0, 0.1), 0.01) is big
+    # a collapsed set publishes exactly the floor
+    r = floor_covariance(np.zeros((3, 3)), (0.04, 0.01, 0.09), 0.02)
+    np.testing.assert_allclose(r, [[0.04, 0.01, 0], [0.01, 0.09, 0], [0, 0, 0.02]], atol=1e-12)
+
+
+def test_information_floor_is_one_kalman_correction_of_the_process_noise() -> None:
+    q = (0.01, 0.02)
+    j = (80.0, 10.0, 50.0)
+    expected = np.linalg.inv(np.diag(1 / np.array(q)) + np.array([[j[0], j[1]], [j[1], j[2]]]))
+    np.testing.assert_allclose(information_floor(q, j), expected[[0, 0, 1], [0, 1, 1]])
+
+
+def test_collapsed_first_pose_publishes_at_least_the_crb() -> None:
+    # the issue's example: preprocessed_triple's first pose had an xy variance of
+    # ~1e-29 m² (one distinct particle left) and an error of 0.34 m
+    truth = np.array([3.5, 7.5])
+    m = room()
+    raw_traces = []
+    for seed in range(5):
+        pf = ParticleFilter(
+            m, FilterConfig(variant="preprocessed_triple"), np.random.default_rng(seed)
+        )
+        reading = reading_at(truth, np.random.default_rng(seed + 50))
+        est = pf.update(reading)
+        raw = est.particle_cov if est.particle_cov is not None else est.cov
+        raw_traces.append(np.trace(raw[:2, :2]))
+        crb = position_crb([est.pose[:2]], reading, MeasurementModel(), m.diagonal)[0]
+        # uniform prior over the map: (Q0⁻¹ + J)⁻¹ is within 1 % of the CRB here
+        assert np.linalg.eigvalsh(est.cov[:2, :2] - 0.99 * crb).min() > -1e-12
+    assert min(raw_traces) < 1e-20  # the particle set itself did collapse
+
+
+def calibration(variant: str, floor: bool, seeds: int = 12) -> float:
+    """Fraction of tracking steps whose error lies inside the published 95 % ellipse."""
+    inside = []
+    for seed in range(seeds):
+        m = room()
+        cfg = FilterConfig(variant=variant, n_particles=1000, cov_floor=floor)
+        pf = ParticleFilter(m, cfg, np.random.default_rng(seed))
+        rng = np.random.default_rng(seed + 1000)
+        truth = np.array([2.5, 2.5, 0.3])
+        for k in range(40):
+            if k:
+                delta = np.array([0.15, 0.0, 0.04])
+                nxt = compose(truth, delta)
+                if m.is_free(nxt[:2]):
+                    truth = nxt
+                else:
+                    delta = np.array([0.0, 0.0, 0.6])
+                    truth = compose(truth, delta)
+                pf.predict(delta + rng.normal(0, [0.01, 0.01, 0.005]), 0.1)
+            est = pf.update(reading_at(truth, rng))
+            if k >= 10:
+                err = est.pose[:2] - truth[:2]
+                inside.append(err @ np.linalg.solve(est.cov[:2, :2], err) <= 5.991)
+    return float(np.mean(inside))
+
+
+@pytest.mark.slow
+def test_floor_restores_calibration_of_the_over_confident_variants() -> None:
+    # k roulette passes sample from prior·L^k: their particle covariance is too small
+    raw, floored = calibration("triple", False), calibration("triple", True)
+    assert raw < 0.8 and floored > raw + 0.1
+    assert calibration("tempered_augmented", True) >= 0.9
+    assert calibration("standard", True) >= 0.9
+
+
+# ------------------------------------------------------------ tempered variant
+
+
+def exact_posterior(reading: BeaconReading, m: GridMap) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and xy covariance of the first-reading posterior on a 2 cm grid (uniform prior)."""
+    xs = np.arange(0.01, m.width, 0.02)
+    ys = np.arange(0.01, m.height, 0.02)
+    gx, gy = np.meshgrid(xs, ys)
+    g = np.column_stack([gx.ravel(), gy.ravel()])
+    ll = log_likelihood(g, reading, MeasurementModel(), m.diagonal)
+    ll[~m.is_free(g)] = -np.inf
+    w = np.exp(ll - ll.max())
+    w /= w.sum()
+    mu = w @ g
+    return mu, ((g - mu) * w[:, None]).T @ (g - mu)
+
+
+def test_tempered_first_correction_samples_the_bayes_posterior_not_l_cubed() -> None:
+    m = room()
+    for seed in range(3):
+        reading = reading_at(np.array([3.5, 7.5]), np.random.default_rng(100 + seed), std=0.3)
+        mu, cov = exact_posterior(reading, m)
+        ratios = {}
+        for variant in ("tempered_augmented", "triple"):
+            pf = ParticleFilter(
+                m, FilterConfig(variant=variant, n_particles=4000), np.random.default_rng(seed)
+            )
+            pf.update(reading)
+            e = estimate(pf.particles)
+            ratios[variant] = np.trace(e.cov[:2, :2]) / np.trace(cov)
+            if variant == "tempered_augmented":
+                assert pf.last_stages > 1  # a global belief: corrected in stages
+                assert np.hypot(*(e.pose[:2] - mu)) < 0.05
+        assert 0.8 < ratios["tempered_augmented"] < 1.2, ratios
+        assert ratios["triple"] < 0.6, ratios  # L³: about a third
+
+
+def test_tempered_variant_uses_one_pass_while_tracking() -> None:
+    errors, pf = run("tempered_augmented", seed=3, steps=40)
+    assert pf.n_tempered >= 1  # the global start
+    assert errors[-5:].max() < 0.5
+    stages = []
+    m = pf.map
+    rng = np.random.default_rng(9)
+    truth = pf.last_estimate.pose.copy()
+    for _ in range(10):
+        pf.predict([0.0, 0.0, 0.0], 0.1)
+        pf.update(reading_at(truth, rng))
+        stages.append(pf.last_stages)
+    assert stages == [1] * 10 and m is pf.map
+
+
+def test_tempering_step_keeps_the_stage_ess_at_the_target() -> None:
+    rng = np.random.default_rng(2)
+    logl = -0.5 * (rng.normal(size=2000) * 30.0) ** 2  # a sharp likelihood
+    logl[:100] = -np.inf  # particles in walls
+    d = tempering_step(logl, 1.0, 0.5)
+    assert 0 < d < 1
+    w = np.exp(d * (logl - logl[np.isfinite(logl)].max()))
+    assert ess_fraction(w) == pytest.approx(0.5, abs=0.05)
+    assert tempering_step(np.zeros(100), 0.7, 0.5) == 0.7  # flat: the whole remainder
+    assert ess_fraction(np.ones(10)) == 1.0
+    assert ess_fraction([1.0, 0, 0, 0]) == 0.25
+
+
+def test_multimodal_belief_publishes_its_densest_mode_with_the_spread_in_the_covariance() -> None:
+    rng = np.random.default_rng(1)
+    a = np.column_stack([rng.normal(3.0, 0.1, 600), rng.normal(3.0, 0.1, 600), np.zeros(600)])
+    b = np.column_stack([rng.normal(9.0, 0.1, 400), rng.normal(7.0, 0.1, 400), np.zeros(400)])
+    p = np.asfortranarray(np.vstack([a, b]))
+    pf = ParticleFilter(room(), FilterConfig(variant="tempered_augmented"), rng)
+    mean_est = estimate(p)
+    spread = p.max(axis=0) - p.min(axis=0)
+    est = pf._mode_estimate(p, mean_est, spread)
+    assert np.hypot(*(est.pose[:2] - [3.0, 3.0])) < 0.05  # not the mean (5.4, 4.6)
+    # the mean squared error of that pose under the whole belief: 0.4 · (6² + 4²) ≈ 20.8
+    assert np.trace(est.cov[:2, :2]) == pytest.approx(0.4 * 52 + 0.02, rel=0.05)
+    # a unimodal set keeps its plain mean
+    single = np.asfortranarray(a)
+    e1 = estimate(single)
+    assert pf._mode_estimate(single, e1, single.max(0) - single.min(0)) is e1
+
+
+def test_a_missed_ping_does_not_trigger_injection_in_the_tempered_variant() -> None:
+    m = room()
+    pf = ParticleFilter(m, FilterConfig(variant="tempered_augmented"), np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    truth = np.array([2.5, 2.5])
+    for _ in range(40):
+        pf.predict([0.0, 0.0, 0.0], 0.1)
+        pf.update(reading_at(truth, rng))
+    before = pf.n_injected
+    for _ in range(30):  # beacon 2 stops answering
+        r = reading_at(truth, rng)
+        values = r.values.copy()
+        values[2] = np.nan
+        pf.predict([0.0, 0.0, 0.0], 0.1)
+        pf.update(BeaconReading.make("range", BEACONS, values, 0.15, max_range=20.0))
+    assert pf.n_injected == before
+    assert np.hypot(*(pf.last_estimate.pose[:2] - truth)) < 0.3
+
+
+# ------------------------------------------------------------ fast paths
+
+
+def test_free_lookup_matches_the_grid_map_away_from_cell_borders() -> None:
+    rng = np.random.default_rng(3)
+    for grid_map in (room(), GridMap(rng.random((13, 7)) < 0.3, 0.5, (-3.2, 1.7))):
+        lookup = FreeLookup(grid_map)
+        xy = np.column_stack([rng.uniform(-10, 20, 50000), rng.uniform(-10, 20, 50000)])
+        xy[:4] = [[np.nan, 1.0], [np.inf, 1.0], [1e30, 1.0], [1.0, -1e30]]
+        cell = (xy - np.array(grid_map.origin)) / grid_map.resolution
+        with np.errstate(invalid="ignore"):
+            near = np.abs(cell - np.rint(cell)).min(axis=1) < 1e-3
+        got = lookup(xy.T.astype(np.float32)) == 1.0
+        expected = grid_map.is_free(xy)
+        np.testing.assert_array_equal(got[~near], expected[~near])
+
+
+def test_kld_sampling_stops_where_the_sequential_fox_rule_stops() -> None:
+    import copy
+
+    m = room()
+    cfg = FilterConfig(variant="kld", n_particles=800, kld_min_particles=30)
+    pf = ParticleFilter(m, cfg, np.random.default_rng(4))
+    rng = np.random.default_rng(5)
+    for spread in (0.3, 1.5, 6.0):
+        p = np.asfortranarray(np.column_stack([
+            np.clip(rng.normal(4.5, spread, 800), 1.01, 10.99),
+            np.clip(rng.normal(7.5, spread, 800), 1.01, 8.99),
+            rng.uniform(-np.pi, np.pi, 800),
+        ]))
+        w = rng.random(800)
+        c = w.cumsum()
+        twin = copy.deepcopy(pf.rng)
+        got = pf._kld_indices(p, c)
+        # the same draws, replayed one by one with a set of bins (Fox 2003)
+        s = np.cumsum(twin.standard_exponential(801))
+        idx = np.minimum(np.searchsorted(c, s[:-1] * (c[-1] / s[-1]), side="right"), 799)
+        order = twin.permutation(800)
+        bins: set[tuple[int, int, int]] = set()
+        stop = 800
+        for n, j in enumerate(order, start=1):
+            x, y, th = p[idx[j]]
+            bins.add((int(x // 0.5), int(y // 0.5), int((th + np.pi) // math.radians(10))))
+            if n >= max(kld_bound(len(bins), cfg.kld_epsilon, cfg.kld_z), cfg.kld_min):
+                stop = n
+                break
+        assert got.size == stop
+        np.testing.assert_array_equal(np.sort(got), np.sort(idx[order[:stop]]))
+
+
+def test_take_rows_keeps_the_filter_layout() -> None:
+    p = np.asfortranarray(np.arange(30.0).reshape(10, 3))
+    out = take_rows(p, np.array([3, 3, 0]))
+    np.testing.assert_array_equal(out, p[[3, 3, 0]])
+    assert out.flags.f_contiguous

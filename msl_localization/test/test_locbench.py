@@ -12,6 +12,8 @@ import pytest
 
 from msl_localization import locbench as lb
 from msl_localization.filters import VARIANTS
+from msl_localization.locbench.report import criteria_table, paired_table
+from msl_localization.locbench.stats import inside_fraction, mahalanobis2, wilson
 from msl_localization.models import GridMap
 
 
@@ -74,6 +76,8 @@ def test_quick_benchmark_writes_every_output(tmp_path: Path) -> None:
     assert all(r["recovered_frac"] not in ("", "nan") for r in walls_kld)
     md = (tmp_path / "summary.md").read_text()
     assert "### walls" in md and "### tide" in md and "### outliers" in md and "×CRB" in md
+    assert "### Calibration" in md and "### Done-when checks of `tempered_augmented`" in md
+    assert all(0.0 <= float(r["in95"]) <= 1.0 for r in summary)
     for name in ("error_over_time.png", "trajectories_walls.png", "trajectories_tide.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     # < 30 s on an idle machine; generous here because the machine is shared
@@ -84,3 +88,65 @@ def test_bad_arguments_exit_with_code_2(tmp_path: Path) -> None:
     assert lb.main(["--quick", "--variants", "amcl", "--out", str(tmp_path)]) == 2
     assert lb.main(["--quick", "--budgets", "4", "--out", str(tmp_path)]) == 2
     assert lb.main(["--quick", "--budgets", "many", "--out", str(tmp_path)]) == 2
+
+
+def test_mahalanobis_distance_and_ellipse_fractions() -> None:
+    err = np.array([[1.0, 0.0], [0.0, 2.0], [0.3, 0.4], [0.1, 0.0], [np.nan, 0.0]])
+    cov = np.array([[1.0, 0.0, 1.0], [4.0, 0.0, 4.0], [0.25, 0.0, 0.25],
+                    [0.0, 0.0, 0.0], [np.nan, np.nan, np.nan]])
+    d2 = mahalanobis2(err, cov)
+    np.testing.assert_allclose(d2[:3], [1.0, 1.0, 1.0])
+    assert np.isinf(d2[3]) and np.isnan(d2[4])  # collapsed covariance, unknown
+    assert inside_fraction(d2, lb.stats.CHI2_2D_95) == pytest.approx(0.75)
+    # a calibrated 2-D Gaussian: 95 % inside the chi²(2) ellipse, 86.5 % inside 2σ
+    rng = np.random.default_rng(0)
+    c = np.array([[0.04, 0.01], [0.01, 0.02]])
+    e = rng.multivariate_normal([0, 0], c, 20000)
+    d2 = mahalanobis2(e, np.tile([0.04, 0.01, 0.02], (20000, 1)))
+    assert inside_fraction(d2, lb.stats.CHI2_2D_95) == pytest.approx(0.95, abs=0.005)
+    assert inside_fraction(d2, lb.stats.CHI2_2D_2SIGMA) == pytest.approx(1 - math.exp(-2), abs=0.01)
+
+
+def test_wilson_interval() -> None:
+    lo, hi = wilson(50, 50)
+    assert hi == 1.0 and lo == pytest.approx(0.9287, abs=1e-3)
+    lo, hi = wilson(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-3)
+    assert all(math.isnan(v) for v in wilson(0, 0))
+
+
+def summary_row(setting: str, variant: str, n: int, track: float, first: float,
+                recovered: int) -> dict:
+    return {"setting": setting, "variant": variant, "n": n, "runs": 20,
+            "track_rmse_median_m": track, "initial_error_median_m": first,
+            "recovered_runs": recovered, "recovered_frac": recovered / 20 if recovered >= 0
+            else math.nan}
+
+
+def test_done_when_checks_pass_and_fail_on_the_thresholds() -> None:
+    rows = [
+        summary_row("walls", "standard", 1000, 0.12, 0.30, 0),
+        summary_row("walls", "kld", 1000, 0.10, 0.30, 20),
+        summary_row("walls", "x", 1000, 0.105, 0.27, 19),  # 1.05x, 0.9x, 95 %: all just pass
+        summary_row("tide", "standard", 1000, 0.10, 0.30, -1),
+        summary_row("tide", "kld", 1000, 0.10, 0.30, -1),
+        summary_row("tide", "x", 1000, 0.11, 0.20, -1),  # 1.10x the better one: missed
+    ]
+    table, ok = criteria_table(rows, "x")
+    assert not ok
+    walls, tide = (line for line in table.splitlines() if line.startswith("| walls") or
+                   line.startswith("| tide"))
+    assert "MISSED" not in walls and "19/20" in walls
+    assert "1.10 MISSED" in tide
+    assert criteria_table(rows[:3], "x")[1]
+
+
+def test_paired_table_counts_the_trajectories_where_the_candidate_is_better() -> None:
+    rows = []
+    for t in range(6):
+        for v, track in (("x", 0.1 + 0.01 * t), ("standard", 0.12 + 0.01 * t)):
+            rows.append({"setting": "walls", "variant": v, "n": 250, "traj": t,
+                         "track_rmse": track, "initial_error": 0.2})
+    table = paired_table(rows, "x", ("standard", "kld"))
+    line = next(r for r in table.splitlines() if r.startswith("| walls"))
+    assert "| 6/6 |" in line and "standard" in line

@@ -13,10 +13,17 @@ from msl_localization.models import (
     MeasurementModel,
     MotionNoise,
     compose,
+    cos_sin_rows,
+    likelihood,
     log_likelihood,
     mixture_fisher_information,
+    mixture_logpdf,
+    motion_work,
     odom_increment,
     position_crb,
+    predict_measurement,
+    prepare_reading,
+    reading_information,
     sample_motion,
     wrap_angle,
 )
@@ -180,3 +187,74 @@ def test_outliers_reduce_the_fisher_information() -> None:
     assert 1 / s**2 > i_small > i_large > 0
     # with negligible outlier density the value tends to (1 - eps)/σ²
     assert mixture_fisher_information(s, 0.1, 1e9) == pytest.approx(0.9 / s**2, rel=1e-3)
+
+
+def test_reading_information_is_the_inverse_of_the_crb_of_the_filters_model() -> None:
+    beacons = [[0, 0], [12, 0], [12, 10], [0, 10]]
+    model = MeasurementModel()  # the filter's floors: min std, min outlier probability
+    for kind, values in (("range", [7.0, np.nan, 6.0, 8.0]), ("tdoa", [0.0, 1.0, -2.0, 0.5])):
+        reading = BeaconReading.make(kind, beacons, values, 0.15, outlier_prob=0.1, max_range=20)
+        prep = prepare_reading(reading, model, 15.6)
+        jxx, jxy, jyy = reading_information(3.0, 4.0, prep)
+        crb = position_crb([[3.0, 4.0]], reading, model, 15.6)[0]
+        np.testing.assert_allclose(np.linalg.inv([[jxx, jxy], [jxy, jyy]]), crb, rtol=1e-9)
+
+
+def test_float32_linear_likelihood_matches_the_float64_mixture() -> None:
+    rng = np.random.default_rng(4)
+    beacons = [[0, 0], [12, 0], [12, 10], [0, 10]]
+    reading = BeaconReading.make(
+        "range", beacons, [7.0, 5.0, np.nan, 9.0], 0.2, outlier_prob=0.05, max_range=20
+    )
+    model = MeasurementModel()
+    prep = prepare_reading(reading, model, 15.6)
+    assert prep.geometry.linear
+    xy = rng.uniform(0, 10, (500, 2))
+    fast = np.log(likelihood(xy, prep).astype(float))
+    std, eps, width = model.effective(reading, 15.6)
+    present = ~np.isnan(reading.values)
+    h = predict_measurement(xy, reading)[:, present]
+    slow = mixture_logpdf(reading.values[present] - h, std[present], eps, width).sum(axis=1)
+    np.testing.assert_allclose(fast, slow, rtol=1e-5, atol=1e-5)
+
+
+def test_many_beacons_take_the_log_path_and_do_not_underflow() -> None:
+    # 60 beacons with tiny outlier floors: the product of the factors would
+    # underflow float32, so the float64 log-domain sum is used
+    rng = np.random.default_rng(5)
+    beacons = rng.uniform(0, 50, (60, 2))
+    truth = np.array([20.0, 20.0])
+    d = np.hypot(*(truth - beacons).T)
+    reading = BeaconReading.make("range", beacons, d + 30.0, 0.05, max_range=100.0)
+    model = MeasurementModel(min_outlier_prob=1e-6)
+    prep = prepare_reading(reading, model, 100.0)
+    assert not prep.geometry.linear
+    ll = log_likelihood(np.array([truth, truth + 1.0]), reading, model, 100.0, prep)
+    assert np.isfinite(ll).all() and ll[0] < -1000
+
+
+def test_reading_geometry_is_reused_for_readings_like_the_last() -> None:
+    beacons = [[0, 0], [12, 0], [12, 10], [0, 10]]
+    cache: dict = {}
+    a = prepare_reading(BeaconReading.make("range", beacons, [7.0, 5.0, 6.0, 9.0], 0.2),
+                        MeasurementModel(), 15.6, cache)
+    b = prepare_reading(BeaconReading.make("range", beacons, [6.0, 4.0, 7.0, 8.0], 0.2),
+                        MeasurementModel(), 15.6, cache)
+    c = prepare_reading(BeaconReading.make("range", beacons, [6.0, np.nan, 7.0, 8.0], 0.2),
+                        MeasurementModel(), 15.6, cache)
+    assert a.geometry is b.geometry and c.geometry is not a.geometry
+    assert c.geometry.used == (0, 2, 3)
+    np.testing.assert_array_equal(b.z[:, 0], [6.0, 4.0, 7.0, 8.0])
+
+
+def test_motion_with_a_reused_work_array_equals_the_plain_call() -> None:
+    p = np.asfortranarray(np.column_stack([np.random.default_rng(0).normal(size=(300, 2)),
+                                           np.random.default_rng(1).uniform(-3, 3, 300)]))
+    noise = MotionNoise()
+    a = sample_motion(p, [0.3, -0.1, 0.2], 0.1, noise, np.random.default_rng(7), (0.01, 0, 0))
+    work = motion_work(300)
+    cos_sin_rows(p[:, 2], work[3:5])
+    b = sample_motion(p, (0.3, -0.1, 0.2), 0.1, noise, np.random.default_rng(7), (0.01, 0, 0),
+                      None, work)
+    np.testing.assert_array_equal(a, b)
+    assert np.all(np.abs(a[:, 2]) <= np.pi)

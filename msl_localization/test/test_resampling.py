@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from msl_localization.resampling import (
+    CUMSUM_RESAMPLERS,
     RESAMPLERS,
     filterpy_reference,
     indices_from_positions,
@@ -142,3 +143,14 @@ def test_invalid_weights_raise() -> None:
         multinomial(np.zeros(4), rng)
     with pytest.raises(ValueError):
         systematic(np.array([np.nan, 1.0]), rng)
+
+
+@pytest.mark.parametrize("name", sorted(RESAMPLERS))
+def test_cumsum_resamplers_draw_the_same_indices_as_the_weight_resamplers(name: str) -> None:
+    w = np.random.default_rng(3).random(500) ** 4
+    w[::7] = 0.0
+    a = RESAMPLERS[name](w.astype(np.float32), np.random.default_rng(11), 400)
+    b = CUMSUM_RESAMPLERS[name](np.cumsum(w.astype(np.float32), dtype=float),
+                                np.random.default_rng(11), 400)
+    np.testing.assert_array_equal(a, b)
+    assert a.size == 400 and np.all(w[a] > 0)

@@ -13,7 +13,7 @@ from nav_msgs.msg import Odometry
 
 from msl_interfaces.msg import BeaconRanges
 from msl_localization.errors import MeasurementError, ParameterError
-from msl_localization.filters import Estimate
+from msl_localization.filters import Estimate, FilterConfig
 from msl_localization.localization_node import LocalizationConfig
 from msl_localization.ros_convert import (
     fill_pose_msg,
@@ -147,7 +147,12 @@ def test_node_parameters_map_to_the_core_config() -> None:
     cfg = from_mapping(LocalizationConfig, {"variant": "kld", "speed_std": 0.5})
     fc = cfg.filter_config()
     assert fc.variant == "kld" and fc.motion.speed_std == 0.5 and fc.alphas == (0.001, 0.1)
-    assert LocalizationConfig().filter_config().zero_motion == 5
+    # the node's defaults are the core's: the default variant with its own defaults
+    default = LocalizationConfig().filter_config()
+    assert default.variant == FilterConfig().variant == "tempered_augmented"
+    assert default.zero_motion == 0 and default.alphas == (0.001, 0.1)
+    pre = from_mapping(LocalizationConfig, {"variant": "preprocessed_triple"}).filter_config()
+    assert pre.zero_motion == 5 and pre.alphas == (0.0, 0.0)
 
 
 @pytest.mark.parametrize(

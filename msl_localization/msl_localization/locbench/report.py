@@ -113,7 +113,7 @@ def criteria_table(summary: list[dict], candidate: str) -> tuple[str, bool]:
         best = min(s["track_rmse_median_m"], k["track_rmse_median_m"])
         tr = c["track_rmse_median_m"] / best
         fr = c["initial_error_median_m"] / s["initial_error_median_m"]
-        ok_t, ok_f = tr <= TRACK_RATIO_MAX, fr <= FIRST_RATIO_MAX
+        ok_t, ok_f = tr <= TRACK_RATIO_MAX + 1e-9, fr <= FIRST_RATIO_MAX + 1e-9
         rec = "–"
         ok_r = True
         if c["recovered_runs"] >= 0:

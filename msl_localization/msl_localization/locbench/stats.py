@@ -25,8 +25,9 @@ def mahalanobis2(err_xy: np.ndarray, cov_xy: np.ndarray) -> np.ndarray:
     e0, e1 = err_xy[:, 0], err_xy[:, 1]
     det = a * c - b * b
     q = c * e0 * e0 - 2.0 * b * e0 * e1 + a * e1 * e1
+    moved = e0 * e0 + e1 * e1 > 0
     with np.errstate(divide="ignore", invalid="ignore"):
-        d2 = np.where(det > 0, q / np.where(det > 0, det, 1.0), np.where(q > 0, np.inf, 0.0))
+        d2 = np.where(det > 0, q / np.where(det > 0, det, 1.0), np.where(moved, np.inf, 0.0))
     return np.where(np.isfinite(a), d2, np.nan)
 
 
