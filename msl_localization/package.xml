@@ -8,11 +8,15 @@
   <license>Apache-2.0</license>
 
   <exec_depend>msl_interfaces</exec_depend>
+  <!-- msl-locbench only (an offline tool): it runs the filters on the simulator's world model -->
   <exec_depend>msl_sim</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-filterpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

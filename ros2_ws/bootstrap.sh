@@ -81,9 +81,12 @@ if [ "${#changed[@]}" -gt 0 ]; then
   log "building: ${changed[*]}"
   # --symlink-install leaves links to files that were moved or deleted since the
   # last build; setuptools refuses to copy them, so drop the dangling ones.
+  # Entry points that moved to another package would linger in the old one's bin/
+  # (and shadow the new one on PATH): the build writes them anew.
   for p in "${changed[@]}"; do
     [ -d "$WS/build/$p" ] && find "$WS/build/$p" -xtype l -delete
     [ -d "$WS/install/$p" ] && find "$WS/install/$p" -xtype l -delete
+    rm -rf "$WS/install/$p/bin"
   done
   (cd "$WS" && colcon --log-base "$WS/log" build \
       --base-paths "${base_paths[@]}" --build-base "$WS/build" --install-base "$WS/install" \

@@ -31,7 +31,8 @@ def test_no_agent_planner_or_localization_node_reads_ground_truth(launch, ros):
                name="mdp")
         expected.add("mdp_agent")
     launch(["msl-sim", "--ros-args", "-p", f"scenario:={DATA / 'two_rooms.yaml'}",
-            "-p", "write_report:=false", "-p", "max_ticks:=100000"], name="sim")
+            "-p", "write_report:=false", "-p", "max_ticks:=100000",
+            "-p", "exit_on_finish:=false"], name="sim")  # alive however fast the mission ends
 
     def names() -> set[str]:
         return {n for n, _ns in ros.get_node_names_and_namespaces()}

@@ -9,8 +9,8 @@ uint8 STATE_RUNNING = 1
 uint8 STATE_FINISHED = 2
 uint8 state
 
-# Why the mission ended: "" while running, else "all_sources", "coverage"
-# or "timeout" (the report.json termination values).
+# Why the mission ended: "" while running, else "all_sources", "coverage",
+# "timeout" or "interrupted" (the report.json termination values).
 string termination
 
 uint64 tick
@@ -22,6 +22,10 @@ uint32 sources_total
 uint32 sources_confirmed
 uint32 reports_received
 uint32 false_reports
+# Reports the MDP agent rejected on arrival (its own sensor saw no source) and
+# targets it gave up as unreachable (/sources/rejected).
+uint32 reports_rejected
+uint32 targets_unreachable
 # Robots the simulator waits for, and those marked lost (silent too long).
 string[] robots
 string[] lost_robots

@@ -91,22 +91,44 @@ def fast_publisher(node: object, msg_type: type, topic: str, spec: QosSpec) -> o
         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
 
+def wait_until_ready(executor: object, not_ready: Callable[[], list[str]], timeout_s: float,
+                     ok: Callable[[], bool] = lambda: True, settle_s: float = 0.3) -> list[str]:
+    """Spin ``executor`` until ``not_ready()`` is empty, ``ok()`` is False or ``timeout_s``
+    wall seconds passed, then ``settle_s`` more so discovery settles and the first
+    messages are not lost. Returns what was still not ready (empty when all was)."""
+    deadline = time.monotonic() + timeout_s
+    waiting = not_ready()
+    while waiting and ok() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+        waiting = not_ready()
+    end = time.monotonic() + settle_s
+    while ok() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    return waiting
+
+
 def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None = None,
               config_errors: tuple[type[BaseException], ...] = (),
-              schema: tuple[type, str] | None = None) -> int:
-    """The body of every spinning node's ``main``: validate, init, spin, clean shutdown.
+              schema: tuple[type, str] | None = None,
+              run: Callable[[object, object], None] | None = None,
+              on_interrupt: Callable[[object], None] | None = None) -> int:
+    """The body of every node's ``main``: validate, init, spin, clean shutdown.
 
     ``schema`` = (config dataclass, node name): every ``--params-file`` is
     validated against it before rclpy starts. Invalid parameters or input
     files (:class:`~msl_runtime.errors.ConfigError`, plus ``config_errors``) print
     ``prog: field: message`` and return exit code 2; SIGINT and SIGTERM end
     the spin normally (exit code 0) so that ``destroy_node`` runs.
+
+    Hooks: ``run(node, executor)`` replaces ``executor.spin()`` for nodes that
+    drive their own loop (the simulator's lockstep); ``on_interrupt(node)`` runs
+    on SIGINT/SIGTERM before the node is destroyed (e.g. to write a report).
     """
     import signal
     import sys
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError
     from msl_runtime.params import check_param_files
@@ -126,12 +148,18 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
     code = 0
     try:
         node = make_node()
-        rclpy.spin(node)
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        if run is not None:
+            run(node, ex)
+        else:
+            ex.spin()
     except (ConfigError, *config_errors) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         code = EXIT_INVALID_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        if node is not None and on_interrupt is not None:
+            on_interrupt(node)
     finally:
         if node is not None:
             node.destroy_node()

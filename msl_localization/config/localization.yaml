@@ -1,4 +1,4 @@
-# Defaults of the localization node (mirrors msl_localization.localization_node.LocalizationConfig).
+# Defaults of the localization node (mirrors msl_localization.node_config.LocalizationConfig).
 # Use: localization-node --ros-args --params-file this.yaml
 localization:
   ros__parameters:

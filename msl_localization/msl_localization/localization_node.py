@@ -13,11 +13,10 @@ For every robot in ``robots`` (one process serves them all):
   every ``particles_every`` updates also ``/<robot>/particles`` (PoseArray,
   at most ``particles_max`` poses).
 
-Ordering. The simulator publishes, per tick, odometry then beacons, both
-stamped t_k, but they arrive on different subscriptions. A reading is
-processed as soon as an odometry message with a stamp ≥ its own has arrived,
-or after ``odom_wait`` wall seconds with the latest odometry there is (a robot
-without odometry then runs on zero motion).
+Ordering. Odometry and beacon readings of one stamp arrive on two topics in
+either order (and in bursts from a bag replay): :class:`msl_localization.pairing.OdomPairer`
+holds each reading until the odometry of its stamp is there (or ``odom_wait``
+wall seconds passed) and releases readings in stamp order.
 
 Malformed input (NaN/inf where not allowed, wrong array sizes, unknown
 beacon model, a reading before the map, an initial pose in another frame) is
@@ -32,7 +31,6 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
@@ -42,10 +40,12 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from msl_interfaces.msg import BeaconRanges
-from msl_localization.errors import FilterConfigError, MeasurementError
-from msl_localization.filters import VARIANTS, FilterConfig, ParticleFilter
-from msl_localization.models import BeaconReading, GridMap, MeasurementModel, MotionNoise
+from msl_localization.errors import MeasurementError
+from msl_localization.filters import ParticleFilter
+from msl_localization.models import BeaconReading, GridMap
 from msl_localization.models import odom_increment as _increment
+from msl_localization.node_config import NODE_NAME, LocalizationConfig
+from msl_localization.pairing import OdomPairer, Paired
 from msl_localization.ros_convert import (
     fill_pose_msg,
     initial_pose_from_msg,
@@ -55,106 +55,22 @@ from msl_localization.ros_convert import (
 )
 from msl_runtime import contract as C
 from msl_runtime import params as P
-from msl_runtime.errors import MapError, ParameterError
+from msl_runtime.errors import MapError
 from msl_runtime.msgconv import grid_from_msg
 from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
 
-NODE_NAME = "localization"
-
-
-@dataclass(frozen=True)
-class LocalizationConfig:
-    """Parameters of the localization node (defaults mirrored in config/localization.yaml)."""
-
-    robots: tuple[str, ...] = ("agent_0", "agent_1", "mdp_agent")  # robots to localize
-    variant: str = "preprocessed_triple"  # standard | double | triple | preprocessed_triple | kld
-    n_particles: int = 1000  # budget (kld: maximum; preprocessed_triple: shared by 4 batches)
-    resampler: str = "multinomial"  # multinomial (roulette) | systematic | stratified | residual
-    roughening_k: float = 0.2  # Gordon et al. roughening constant K (0 = off)
-    zero_motion_updates: int = -1  # extra cycles on the first reading; -1 = variant default
-    # motion model (msl_localization.models.MotionNoise)
-    trans_frac: float = 0.1  # translation std per metre moved
-    rot_frac: float = 0.05  # rotation std per radian turned
-    rot_per_m: float = 0.05  # rotation std (rad) per metre moved
-    speed_std: float = 1.0  # m/s of unmodelled velocity (tide current), per-update diffusion
-    yaw_rate_std: float = 0.3  # rad/s of unmodelled yaw rate
-    # measurement model (msl_localization.models.MeasurementModel)
-    min_outlier_prob: float = 0.02  # floor on the reading's outlier probability
-    std_scale: float = 1.0  # multiplies the reading's std
-    min_std: float = 0.05  # m, floor on the std
-    outlier_range: float = 0.0  # m, uniform outlier width; 0 = the reading's max_range
-    # kld (AMCL-style)
-    kld_epsilon: float = 0.05
-    kld_z: float = 0.99
-    kld_min_particles: int = 0  # 0 = max(50, n_particles // 10)
-    alpha_slow: float = -1.0  # Augmented MCL; -1 = variant default (kld 0.001, others off)
-    alpha_fast: float = -1.0  # -1 = variant default (kld 0.1)
-    # node behaviour
-    initial_cov_xy: float = 0.25  # m², used when an initialpose has an all-zero covariance
-    initial_cov_yaw: float = 0.07  # rad²
-    particles_every: int = 1  # publish particles every k updates; 0 = never
-    particles_max: int = 200  # at most this many poses per PoseArray
-    odom_wait: float = 0.05  # wall s a reading waits for the odometry of its tick
-    seed: int = 0  # robot i's filter uses Generator(SeedSequence([seed, i]))
-    warn_period: float = 2.0  # s between repeated warnings of one kind
-
-    def filter_config(self) -> FilterConfig:
-        """The core's :class:`FilterConfig` (raises ParameterError naming the parameter)."""
-        cfg = FilterConfig(
-            variant=self.variant,
-            n_particles=self.n_particles,
-            resampler=self.resampler,
-            motion=MotionNoise(
-                self.trans_frac, self.rot_frac, self.rot_per_m, self.speed_std, self.yaw_rate_std
-            ),
-            measurement=MeasurementModel(
-                self.min_outlier_prob, self.std_scale, self.min_std, self.outlier_range
-            ),
-            roughening_k=self.roughening_k,
-            zero_motion_updates=None if self.zero_motion_updates < 0 else self.zero_motion_updates,
-            kld_epsilon=self.kld_epsilon,
-            kld_z=self.kld_z,
-            kld_min_particles=self.kld_min_particles,
-            alpha_slow=None if self.alpha_slow < 0 else self.alpha_slow,
-            alpha_fast=None if self.alpha_fast < 0 else self.alpha_fast,
-        )
-        try:
-            cfg.validate("")
-        except FilterConfigError as exc:
-            # "filter.motion.speed_std" -> parameter "speed_std"
-            raise ParameterError(exc.field.split(".")[-1], exc.message) from None
-        return cfg
-
-    def validate(self) -> None:
-        """Raise ParameterError naming the first bad parameter."""
-        if not self.robots or any(not r or "/" in r for r in self.robots):
-            raise ParameterError("robots", "need at least one robot name, without '/'")
-        if len(set(self.robots)) != len(self.robots):
-            raise ParameterError("robots", "duplicate robot names")
-        if self.variant not in VARIANTS:
-            raise ParameterError("variant", f"must be one of {list(VARIANTS)}")
-        for name in ("initial_cov_xy", "initial_cov_yaw", "warn_period"):
-            if getattr(self, name) <= 0:
-                raise ParameterError(name, "must be > 0")
-        if self.odom_wait < 0:
-            raise ParameterError("odom_wait", "must be >= 0")
-        if self.particles_every < 0 or self.particles_max < 0:
-            raise ParameterError("particles_every", "particles_every and particles_max >= 0")
-        self.filter_config()
-
 
 class _Robot:
-    """Per-robot state: the filter, the odometry bookkeeping, the pending reading."""
+    """Per-robot state: the filter, the odometry/reading pairing, the last update."""
 
-    def __init__(self, name: str, index: int) -> None:
+    def __init__(self, name: str, index: int, odom_wait: float) -> None:
         self.name = name
         self.index = index
         self.pf: ParticleFilter | None = None
+        self.pairer: OdomPairer[BeaconReading] = OdomPairer(odom_wait)
         self.odom: np.ndarray | None = None  # latest odometry pose
-        self.odom_ns = -1  # its stamp
         self.odom_used: np.ndarray | None = None  # odometry pose at the last update
         self.t_used: float | None = None  # stamp (s) of the last update
-        self.pending: tuple[BeaconReading, object, int, float] | None = None  # reading, stamp
         self.updates = 0
 
 
@@ -175,7 +91,19 @@ class LocalizationNode(Node):
         )
         self.throttle = Throttle(self.cfg.warn_period)
         self.map: GridMap | None = None
-        self.robots = {name: _Robot(name, i) for i, name in enumerate(self.cfg.robots)}
+        self.robots = {name: _Robot(name, i, self.cfg.odom_wait)
+                       for i, name in enumerate(self.cfg.robots)}
+        self._create_endpoints()
+        # Wall-clock timer: releases readings whose odometry did not come in time.
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(max(self.cfg.odom_wait / 2, 0.005), self._flush_pending,
+                          clock=self._wall)
+        self.get_logger().info(
+            f"localizing {list(self.cfg.robots)} with {self.cfg.variant}, "
+            f"{self.cfg.n_particles} particles; waiting for /map"
+        )
+
+    def _create_endpoints(self) -> None:
         self.pub_pose: dict[str, object] = {}
         self.pub_particles: dict[str, object] = {}
         self._pose_msg: dict[str, PoseWithCovarianceStamped] = {}
@@ -190,26 +118,12 @@ class LocalizationNode(Node):
             m = PoseWithCovarianceStamped()
             m.header.frame_id = C.MAP_FRAME
             self._pose_msg[name] = m
-            self.create_subscription(
-                Odometry, C.robot_topic(name, C.ODOM),
-                lambda msg, n=name: self._on_odom(n, msg), qos(C.ODOM.qos),
-            )
-            self.create_subscription(
-                BeaconRanges, C.robot_topic(name, C.BEACONS),
-                lambda msg, n=name: self._on_beacons(n, msg), qos(C.BEACONS.qos),
-            )
-            self.create_subscription(
-                PoseWithCovarianceStamped, C.robot_topic(name, C.INITIAL_POSE),
-                lambda msg, n=name: self._on_initialpose(n, msg), qos(C.INITIAL_POSE.qos),
-            )
-        # Wall-clock timer: flushes readings whose odometry did not come in time.
-        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(max(self.cfg.odom_wait / 2, 0.005), self._flush_pending,
-                          clock=self._wall)
-        self.get_logger().info(
-            f"localizing {list(self.cfg.robots)} with {self.cfg.variant}, "
-            f"{self.cfg.n_particles} particles; waiting for /map"
-        )
+            for topic, typ, cb in ((C.ODOM, Odometry, self._on_odom),
+                                   (C.BEACONS, BeaconRanges, self._on_beacons),
+                                   (C.INITIAL_POSE, PoseWithCovarianceStamped,
+                                    self._on_initialpose)):
+                self.create_subscription(typ, C.robot_topic(name, topic),
+                                         lambda msg, n=name, cb=cb: cb(n, msg), qos(topic.qos))
 
     # -------------------------------------------------------------- helpers
 
@@ -237,7 +151,7 @@ class LocalizationNode(Node):
         for robot in self.robots.values():
             robot.pf = self._new_filter(robot)  # global localization at the next reading
             robot.odom_used = robot.odom
-            robot.pending = None
+            robot.pairer.reset()
         self.get_logger().info(
             f"map {gm.cols}x{gm.rows} cells at {gm.resolution} m: filters (re)started"
         )
@@ -249,12 +163,11 @@ class LocalizationNode(Node):
         except MeasurementError as exc:
             self._warn(f"odom_{name}", f"{name}: dropping odometry: {exc}")
             return
-        robot.odom = pose
-        robot.odom_ns = stamp_ns(msg.header.stamp)
-        if robot.odom_used is None:
+        if robot.odom is None:
             robot.odom_used = pose
-        if robot.pending is not None and robot.odom_ns >= robot.pending[2]:
-            self._process(robot)
+        robot.odom = pose
+        for p in robot.pairer.add_odom(stamp_ns(msg.header.stamp), pose):
+            self._process(robot, p)
 
     def _on_beacons(self, name: str, msg: BeaconRanges) -> None:
         robot = self.robots[name]
@@ -266,11 +179,14 @@ class LocalizationNode(Node):
         except MeasurementError as exc:
             self._warn(f"beacons_{name}", f"{name}: dropping beacon reading: {exc}")
             return
-        if robot.pending is not None:  # its odometry never came: use what there is
-            self._process(robot)
-        robot.pending = (reading, msg.header.stamp, stamp_ns(msg.header.stamp), time.monotonic())
-        if robot.odom_ns >= robot.pending[2]:
-            self._process(robot)
+        stale = robot.pairer.dropped_stale
+        ready = robot.pairer.add_reading(stamp_ns(msg.header.stamp), reading, msg.header.stamp,
+                                         time.monotonic())
+        if robot.pairer.dropped_stale > stale:
+            self._warn(f"stale_{name}", f"{name}: dropping a beacon reading older than the "
+                                        "last one processed")
+        for p in ready:
+            self._process(robot, p)
 
     def _on_initialpose(self, name: str, msg: PoseWithCovarianceStamped) -> None:
         robot = self.robots[name]
@@ -291,26 +207,24 @@ class LocalizationNode(Node):
     def _flush_pending(self) -> None:
         now = time.monotonic()
         for robot in self.robots.values():
-            if robot.pending is not None and now - robot.pending[3] >= self.cfg.odom_wait:
-                self._process(robot)
+            for p in robot.pairer.flush(now):
+                self._process(robot, p)
 
     # ---------------------------------------------------------------- update
 
-    def _process(self, robot: _Robot) -> None:
+    def _process(self, robot: _Robot, paired: Paired[BeaconReading]) -> None:
         """Predict with the odometry since the last update, correct, publish."""
-        reading, stamp, _, _ = robot.pending
-        robot.pending = None
         pf = robot.pf
         if pf is None:
             return
-        t = from_time_msg(stamp)
-        if robot.odom is not None and robot.odom_used is not None:
+        t = from_time_msg(paired.stamp)
+        if paired.odom is not None and robot.odom_used is not None:
             dt = 0.0 if robot.t_used is None else max(0.0, t - robot.t_used)
-            pf.predict(_increment(robot.odom_used, robot.odom), dt)
-            robot.odom_used = robot.odom
+            pf.predict(_increment(robot.odom_used, paired.odom), dt)
+            robot.odom_used = paired.odom
         robot.t_used = t
         try:
-            est = pf.update(reading)
+            est = pf.update(paired.reading)
         except (ValueError, FloatingPointError) as exc:  # defensive: never crash the node
             self._warn(f"update_{robot.name}", f"{robot.name}: update failed: {exc}")
             return
@@ -320,13 +234,13 @@ class LocalizationNode(Node):
             return
         robot.updates += 1
         m = self._pose_msg[robot.name]
-        m.header.stamp = stamp
+        m.header.stamp = paired.stamp
         fill_pose_msg(m, est)
         self.pub_pose[robot.name].publish(m)
         k = self.cfg.particles_every
         if k and robot.updates % k == 0:
             pa = particles_msg(pf.particles, self.cfg.particles_max)
-            pa.header.stamp = stamp
+            pa.header.stamp = paired.stamp
             self.pub_particles[robot.name].publish(pa)
 
 

@@ -14,7 +14,7 @@ from nav_msgs.msg import Odometry
 from msl_interfaces.msg import BeaconRanges
 from msl_localization.errors import MeasurementError, ParameterError
 from msl_localization.filters import Estimate
-from msl_localization.localization_node import LocalizationConfig
+from msl_localization.node_config import LocalizationConfig
 from msl_localization.ros_convert import (
     fill_pose_msg,
     initial_pose_from_msg,

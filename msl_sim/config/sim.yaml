@@ -1,4 +1,4 @@
-# Defaults of the simulator node (mirrors msl_sim.sim_node.SimConfig).
+# Defaults of the simulator node (mirrors msl_sim.config.SimConfig).
 # Use: msl-sim --ros-args --params-file this.yaml
 msl_sim:
   ros__parameters:

@@ -98,6 +98,8 @@ class Referee:
     false_confirmations: int = 0
     reports_received: int = 0
     confirmations_received: int = 0
+    reports_rejected: int = 0
+    targets_unreachable: int = 0
     termination: Termination | None = None
     sim_time_s: float = 0.0
     ticks: int = 0
@@ -200,6 +202,19 @@ class Referee:
         self.events.append({"t": t_s, "kind": "confirm", "robot": robot, "x": x, "y": y,
                             "source": matched})
 
+    def on_rejection(self, robot: str, x: float, y: float, t_s: float, unreachable: bool,
+                     reason: str = "", report_robot: str = "", report_id: int = 0) -> None:
+        """The MDP agent rejected the report at (x, y) m (its sensor saw no source there)
+        or gave the target up as unreachable (``unreachable``), at stamp ``t_s`` s."""
+        if unreachable:
+            self.targets_unreachable += 1
+        else:
+            self.reports_rejected += 1
+        self.events.append({"t": t_s, "kind": "unreachable" if unreachable else "reject",
+                            "robot": robot, "x": x, "y": y, "reason": reason,
+                            "report_robot": report_robot, "report_id": report_id,
+                            "source": self._match(x, y, want_unconfirmed=False)})
+
     def on_pose_estimate(self, robot: str, est_xy: tuple[float, float],
                          true_xy: tuple[float, float]) -> None:
         """A pose estimate of ``robot`` and the ground truth at the same stamp (m)."""
@@ -237,6 +252,11 @@ class Referee:
             "false_reports": self.false_reports,
             "false_confirmations": self.false_confirmations,
             "reports_received": self.reports_received,
+            "reports_rejected": self.reports_rejected,
+            "targets_unreachable": self.targets_unreachable,
+            "rejections": [{k: e[k] for k in ("t", "kind", "x", "y", "reason", "report_robot",
+                                              "report_id", "source")}
+                           for e in self.events if e["kind"] in ("reject", "unreachable")],
             "localization": {r: st.as_dict() for r, st in self.pose_errors.items()},
         }
         if extra:
@@ -291,6 +311,14 @@ class Referee:
         fig.tight_layout()
         fig.savefig(out_dir / "mission.png", dpi=90)
         plt.close(fig)
+
+
+def summary_line(rep: dict[str, Any]) -> str:
+    """One line of a mission report: termination, ticks, times, coverage, sources."""
+    return (f"{rep['termination']} after {rep['ticks']} ticks ({rep['sim_time_s']:.1f} s sim, "
+            f"{rep['wall_time_s']:.1f} s wall, {rep['ticks_per_s'] or 0:.0f} ticks/s); "
+            f"coverage {rep['coverage']:.2f}; sources confirmed "
+            f"{rep['sources_confirmed']}/{len(rep['sources'])}")
 
 
 def _json_default(o: object) -> object:

@@ -12,14 +12,14 @@ CONFIG = Path(__file__).resolve().parents[1] / "config"
 
 
 def test_sim_yaml_mirrors_the_dataclass_defaults():
-    from msl_sim.sim_node import SimConfig
+    from msl_sim.config import SimConfig
 
     shipped = yaml.safe_load((CONFIG / "sim.yaml").read_text())
     assert shipped == yaml_defaults(SimConfig, "msl_sim")
 
 
 def test_unknown_parameter_is_rejected_by_name():
-    from msl_sim.sim_node import SimConfig
+    from msl_sim.config import SimConfig
 
     with pytest.raises(ParameterError) as e:
         from_mapping(SimConfig, {"mdoe": "lockstep"})
@@ -27,7 +27,7 @@ def test_unknown_parameter_is_rejected_by_name():
 
 
 def test_wrong_type_and_bad_value_name_the_field():
-    from msl_sim.sim_node import SimConfig
+    from msl_sim.config import SimConfig
 
     with pytest.raises(ParameterError) as e:
         from_mapping(SimConfig, {"perfect_localization": "yes"})

@@ -1,0 +1,99 @@
+"""The lockstep gate and the lagged event queue, without DDS."""
+
+import math
+
+import numpy as np
+import pytest
+
+from msl_sim.lockstep import LockstepGate, Offer, StampedEvents
+
+
+def test_tick_closes_with_the_answers_stamped_for_it_and_zero_for_missing():
+    g = LockstepGate(3, lost_after=5)
+    g.open(100)
+    assert g.waiting().tolist() == [True, True, True]
+    assert g.offer(0, 100, 0.5, 0.1) == Offer.ACCEPTED
+    assert g.offer(2, 100, -0.2, 0.0) == Offer.ACCEPTED
+    assert g.waiting().tolist() == [False, True, False]
+    out = g.close()
+    np.testing.assert_array_equal(out.cmds, [[0.5, 0.1], [0.0, 0.0], [-0.2, 0.0]])
+    assert out.missing.tolist() == [False, True, False] and out.newly_lost == []
+
+
+def test_stale_and_non_finite_commands_do_not_answer_the_tick():
+    g = LockstepGate(2, lost_after=5)
+    g.open(200)
+    assert g.offer(0, 100, 1.0, 0.0) == Offer.STALE
+    assert g.offer(1, 200, math.nan, 0.0) == Offer.NON_FINITE
+    assert g.offer(5, 200, 0.0, 0.0) == Offer.UNKNOWN_ROBOT
+    assert g.waiting().all()
+    np.testing.assert_array_equal(g.close().cmds, np.zeros((2, 2)))
+
+
+def test_silent_robot_is_lost_after_n_ticks_then_not_waited_for_until_it_speaks():
+    g = LockstepGate(2, lost_after=3)
+    lost_at = []
+    for k in range(5):
+        g.open(k)
+        g.offer(0, k, 0.1, 0.0)
+        out = g.close()
+        lost_at += [(k, r) for r in out.newly_lost]
+    assert lost_at == [(2, 1)]  # missed ticks 0, 1, 2
+    g.open(5)
+    g.offer(0, 5, 0.1, 0.0)
+    assert not g.waiting().any()  # robot 1 is lost: the tick may close at once
+    assert g.offer(1, 4, 0.0, 0.0) == Offer.REVIVED  # a stale answer still revives it
+    assert g.waiting().tolist() == [False, True]
+    assert g.offer(1, 5, 0.3, 0.0) == Offer.ACCEPTED
+    assert g.close().cmds[1, 0] == 0.3
+
+
+def test_an_answer_resets_the_silence_count():
+    g = LockstepGate(1, lost_after=2)
+    for k, answer in enumerate([False, True, False, True, False]):
+        g.open(k)
+        if answer:
+            g.offer(0, k, 0.0, 0.0)
+        assert g.close().newly_lost == []
+
+
+def test_realtime_latest_command_wins_and_nothing_is_awaited():
+    g = LockstepGate(2, lost_after=2, lockstep=False)
+    g.open(0)
+    assert not g.waiting().any()
+    g.offer(0, 999, 0.2, 0.0)  # any stamp
+    g.offer(0, 3, 0.4, 0.1)
+    np.testing.assert_array_equal(g.close().cmds, [[0.4, 0.1], [0.0, 0.0]])
+    g.open(1)
+    np.testing.assert_array_equal(g.close().cmds[0], [0.4, 0.1])  # kept between ticks
+    assert g.lost.sum() == 0
+
+
+def test_bad_sizes_are_rejected():
+    with pytest.raises(ValueError):
+        LockstepGate(0, 3)
+    with pytest.raises(ValueError):
+        LockstepGate(2, 0)
+    with pytest.raises(ValueError):
+        StampedEvents(-1.0)
+
+
+def test_events_are_released_a_lag_after_their_stamp_in_stamp_order():
+    q: StampedEvents[str] = StampedEvents(0.5)
+    q.offer(1.0, "b")
+    q.offer(0.2, "a")
+    q.offer(1.0, "c")
+    assert q.due(0.6) == []
+    assert q.due(0.7) == [(0.2, "a")]  # 0.2 + 0.5 <= 0.7 (with rounding of tick times)
+    assert q.due(1.5) == [(1.0, "b"), (1.0, "c")]  # ties keep arrival order
+    assert len(q) == 0 and q.late == 0
+
+
+def test_an_event_arriving_after_its_lag_is_released_next_and_counted_late():
+    q: StampedEvents[int] = StampedEvents(0.5)
+    assert q.due(2.0) == []
+    q.offer(1.0, 7)
+    assert q.late == 1
+    assert q.due(2.1) == [(1.0, 7)]
+    q.offer(2.0, 8)  # due at 2.5, not late
+    assert q.late == 1
