@@ -41,6 +41,27 @@ SENSOR = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 10)
 BEST_EFFORT = QosSpec(Reliability.BEST_EFFORT, Durability.VOLATILE, 5)
 REPORTS = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 50)
 CONFIRMED = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 50)
+#: Subscriptions to sensor streams (gradient, beacons, odom, pose). Best effort accepts
+#: reliable *and* best-effort publishers (real drivers often publish best effort); the
+#: depth absorbs bursts such as a bag replay. ``sensor_subscription("reliable")`` gives
+#: the reliable variant (msl-mission uses it in lockstep, where a lost reading would
+#: stall a tick until its timeout).
+SENSOR_SUB = QosSpec(Reliability.BEST_EFFORT, Durability.VOLATILE, 100)
+SENSOR_SUB_RELIABLE = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 100)
+
+
+def sensor_subscription(reliability: str = "best_effort") -> QosSpec:
+    """QoS of a sensor subscription: ``best_effort`` (default) or ``reliable``.
+
+    Raises:
+        ValueError: any other value (node configs turn it into a ParameterError).
+    """
+    if reliability == Reliability.BEST_EFFORT.value:
+        return SENSOR_SUB
+    if reliability == Reliability.RELIABLE.value:
+        return SENSOR_SUB_RELIABLE
+    raise ValueError(f"sensor QoS must be 'best_effort' or 'reliable', got {reliability!r}")
+
 
 
 class TopicSpec(NamedTuple):
@@ -102,6 +123,10 @@ MDP_AGENT = "mdp_agent"
 SEARCH_STRATEGIES = ("enn", "lawnmower", "random_walk", "brw", "gradient", "pso", "gso",
                      "frontier")
 DEFAULT_SEARCH = "enn"
+#: Strategies whose robots use each other's poses or readings: msl-mission runs one
+#: search-agent process for the whole team (``-p robots:=[agent_0, ...]``) instead of
+#: one per robot (``-r __ns:=/agent_k``).
+TEAM_COUPLED_SEARCH = ("pso", "gso")
 
 
 # Lockstep delivery lags (sim seconds). In lockstep mode a run must be reproducible
