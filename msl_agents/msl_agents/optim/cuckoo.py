@@ -19,8 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from msl_agents.optim.base import Algorithm, Evaluate, check_int, check_prob
-from msl_agents.optim.ga import initial_population
-from msl_agents.optim.operators import levy_mantegna, randint
+from msl_agents.optim.operators import initial_population, levy_mantegna, randint
 
 __all__ = ["CK", "cuckoo_generation"]
 

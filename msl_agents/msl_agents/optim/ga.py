@@ -24,6 +24,7 @@ from msl_agents.optim.operators import (
     Never,
     TournamentSelection,
     UniformResetMutation,
+    initial_population,  # re-exported: it lives with the other operators
 )
 
 __all__ = ["GA", "POLY", "GAOperators", "ga_generation", "initial_population"]
@@ -79,29 +80,6 @@ def ga_generation(
         np.concatenate([x[elite], children], axis=0),
         np.concatenate([f[elite], fc], axis=0),
     )
-
-
-def initial_population(
-    problem_lower: np.ndarray,
-    problem_upper: np.ndarray,
-    pop_size: int,
-    rng: np.random.Generator,
-    initial: np.ndarray | None,
-) -> np.ndarray:
-    """``pop_size`` starting points: ``initial`` (clipped; padded with uniform samples when
-    it has fewer rows) or uniform samples in the bounds."""
-    d = problem_lower.size
-    span = problem_upper - problem_lower
-    if initial is None:
-        return problem_lower + rng.random((pop_size, d)) * span
-    init = np.asarray(initial, dtype=float)
-    if init.ndim != 2 or init.shape[1] != d:
-        raise AlgorithmConfigError("initial", f"must have shape (k, {d}), got {init.shape}")
-    init = np.clip(init[:pop_size], problem_lower, problem_upper)
-    if init.shape[0] < pop_size:
-        extra = problem_lower + rng.random((pop_size - init.shape[0], d)) * span
-        init = np.concatenate([init, extra], axis=0)
-    return init
 
 
 class GA(Algorithm):

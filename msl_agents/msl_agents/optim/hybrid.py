@@ -47,8 +47,8 @@ import numpy as np
 from msl_agents.errors import AlgorithmConfigError
 from msl_agents.optim.base import Algorithm, Evaluate, check_int, check_prob
 from msl_agents.optim.cuckoo import cuckoo_generation
-from msl_agents.optim.ga import GAOperators, ga_generation, initial_population
-from msl_agents.optim.operators import randint
+from msl_agents.optim.ga import GAOperators, ga_generation
+from msl_agents.optim.operators import initial_population, randint
 
 __all__ = ["HYB", "ORDERINGS", "ordering_label"]
 

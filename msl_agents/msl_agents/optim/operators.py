@@ -35,6 +35,7 @@ __all__ = [
     "SBXCrossover",
     "TournamentSelection",
     "UniformResetMutation",
+    "initial_population",
     "levy_mantegna",
     "randint",
 ]
@@ -391,3 +392,26 @@ class OnStall:
 
     def __call__(self, generation: int, stall: int) -> bool:
         return stall >= self.generations
+
+
+def initial_population(
+    problem_lower: np.ndarray,
+    problem_upper: np.ndarray,
+    pop_size: int,
+    rng: np.random.Generator,
+    initial: np.ndarray | None,
+) -> np.ndarray:
+    """``pop_size`` starting points: ``initial`` (clipped; padded with uniform samples when
+    it has fewer rows) or uniform samples in the bounds."""
+    d = problem_lower.size
+    span = problem_upper - problem_lower
+    if initial is None:
+        return problem_lower + rng.random((pop_size, d)) * span
+    init = np.asarray(initial, dtype=float)
+    if init.ndim != 2 or init.shape[1] != d:
+        raise AlgorithmConfigError("initial", f"must have shape (k, {d}), got {init.shape}")
+    init = np.clip(init[:pop_size], problem_lower, problem_upper)
+    if init.shape[0] < pop_size:
+        extra = problem_lower + rng.random((pop_size - init.shape[0], d)) * span
+        init = np.concatenate([init, extra], axis=0)
+    return init

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from msl_agents.optim.base import Algorithm, Evaluate, check_int
-from msl_agents.optim.ga import initial_population
+from msl_agents.optim.operators import initial_population
 
 __all__ = ["PSO"]
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from msl_agents.errors import AlgorithmConfigError
 from msl_agents.optim.base import Algorithm, Evaluate, check_int
-from msl_agents.optim.ga import initial_population
+from msl_agents.optim.operators import initial_population
 
 __all__ = ["SA"]
 
