@@ -24,7 +24,7 @@ from msl_localization.locbench.report import (
     paired_table,
 )
 from msl_localization.locbench.run import Plan, base_config, run_filter, run_trajectory
-from msl_localization.locbench.sim import settings, simulate, simulate_route
+from msl_localization.locbench.sim import generated_settings, settings, simulate, simulate_route
 from msl_localization.locbench.stats import summarize
 
 
@@ -38,7 +38,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument("--trajectories", type=int, default=None, help="per setting (default 50)")
     ap.add_argument("--budgets", default=None, help="comma-separated N (default 250,1000,4000)")
     ap.add_argument("--variants", default=",".join(VARIANTS))
-    ap.add_argument("--settings", default="walls,tide,outliers")
+    ap.add_argument("--settings", default="walls,tide,outliers",
+                    help="shipped settings to run (comma-separated; '' for none)")
+    ap.add_argument("--generated", default="",
+                    help="generated worlds FAMILY:SEED,... (e.g. open:10000,maze:10001)")
     ap.add_argument("--ref-particles", type=int, default=None, help="default 100000")
     ap.add_argument("--ref-trajectories", type=int, default=None, help="per setting (default 10)")
     ap.add_argument(
@@ -81,6 +84,17 @@ def check_options(a: argparse.Namespace) -> Options | str:
     ref_traj = a.ref_trajectories if a.ref_trajectories is not None else (1 if a.quick else 10)
     jobs = a.jobs if a.jobs is not None else (1 if a.quick else 2)
     sts = [s for s in settings(a.quick) if s.name in a.settings.split(",")]
+    try:
+        gen = generated_settings(a.generated, a.quick)
+    except ValueError:
+        return f"generated {a.generated!r} (FAMILY:SEED,...)"
+    if gen:
+        from msl_sim.scenario.generate import FAMILIES
+
+        unknown = [g.family for g in gen if g.family not in FAMILIES]
+        if unknown:
+            return f"generated families {unknown} (one of {sorted(FAMILIES)})"
+    sts += gen
     bad = [v for v in variants if v not in VARIANTS]
     if a.candidate not in VARIANTS:
         bad.append(a.candidate)
@@ -153,6 +167,8 @@ def routed_demos(opts: Options, plan: Plan, quick: bool, out: Path) -> list[str]
         "",
     ]
     for si, st in enumerate(opts.settings):
+        if not st.route:
+            continue
         demo = simulate_route(
             st, (2.5, 17.5), (27.5, 2.5), 150 if quick else 1200, plan.seed + 1000 * si
         )
@@ -175,7 +191,7 @@ def routed_demos(opts: Options, plan: Plan, quick: bool, out: Path) -> list[str]
 
 def extra_tables(rows: list[dict], summary: list[dict], candidate: str) -> str:
     """Calibration per variant; the done-when checks and paired tests of ``candidate``."""
-    out = ["### Calibration: error inside the published covariance ellipse", "",
+    out = ["", "### Calibration: error inside the published covariance ellipse", "",
            calibration_table(summary)]
     if candidate in {r["variant"] for r in rows}:
         table, ok = criteria_table(summary, candidate)

@@ -22,6 +22,9 @@ class Setting:
     speed: float = 0.5  # forward command of the wander controller, m/s
     outlier_prob: float | None = None
     miss_prob: float | None = None
+    family: str | None = None  # a generated world (msl_sim.scenario.generate) instead
+    world_seed: int = 0  # its generator seed
+    route: bool = True  # also run the long routed demo (30 m × 20 m maps only)
 
 
 @dataclass

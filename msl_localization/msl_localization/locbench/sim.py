@@ -17,6 +17,24 @@ from msl_localization.locbench.data import Setting, Trajectories
 from msl_localization.models import BeaconReading, GridMap, position_crb
 
 
+def generated_settings(spec: str, quick: bool) -> list[Setting]:
+    """Settings on generated worlds, ``spec`` = ``"family:seed,family:seed"``.
+
+    Each is run like ``walls`` (kidnapped after the accuracy window) with the
+    world's own beacons; for checks on worlds the filters were never tuned on
+    (use validation seeds, ``msl_sim.scenario.generate.VALIDATION_SEEDS``).
+    Raises ValueError for a malformed spec.
+    """
+    out = []
+    t = 30 if quick else 60
+    for item in (x for x in spec.split(",") if x):
+        family, _, seed = item.partition(":")
+        out.append(Setting(f"{family}-{int(seed)}", f"generated:{family}", t, kidnap=True,
+                           recovery_ticks=40 if quick else 80, family=family,
+                           world_seed=int(seed), route=False))
+    return out
+
+
 def settings(quick: bool) -> list[Setting]:
     """The three settings (short runs when ``quick``)."""
     t = 30 if quick else 60
@@ -35,7 +53,12 @@ def load_world(setting: Setting) -> Any:  # msl_sim.world.World, imported lazily
     from msl_sim.scenario import find_scenario, load_scenario
     from msl_sim.world import World
 
-    scn = load_scenario(find_scenario(setting.scenario))
+    if setting.family is not None:
+        from msl_sim.scenario.generate import generate_scenario
+
+        scn = generate_scenario(setting.family, setting.world_seed)
+    else:
+        scn = load_scenario(find_scenario(setting.scenario))
     changes = {}
     if setting.outlier_prob is not None:
         changes["outlier_prob"] = setting.outlier_prob
