@@ -37,6 +37,18 @@ Budget: ``N`` particles per variant; ``preprocessed_triple`` spreads its four
 start batches over the budget (``N/4`` each, ``N/4`` running); ``kld`` uses
 ``N`` as its maximum.
 
+Honest uncertainty: per run, the fraction of steps whose error lies inside
+the χ²(2) 95 % ellipse of the published covariance (and inside the "2σ"
+ellipse, Mahalanobis distance ≤ 2, which holds 86.5 % of a calibrated 2-D
+Gaussian), with and without the filter's covariance floor. The variant
+``--candidate`` (default: the default variant) is checked against the
+done-when criteria of issue 11 (median tracking RMSE ≤ 1.05 × the better of
+``standard`` and ``kld``, first-estimate error ≤ 0.9 × ``standard``'s,
+kidnap recovery ≥ 95 % with a Wilson interval) and compared with them
+trajectory by trajectory (Wilcoxon signed-rank test). ``--generated
+FAMILY:SEED,...`` adds settings on generated worlds
+(:mod:`msl_sim.scenario.generate`), run like ``walls``.
+
 Outputs in ``--out``: ``runs.csv`` (one row per run), ``summary.csv`` and
 ``summary.md`` (per setting, variant, N), ``error_over_time.png``,
 ``trajectories_<setting>.png`` (belief vs truth of one long run routed from
