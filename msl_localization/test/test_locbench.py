@@ -63,9 +63,9 @@ def test_fig_6_16_rates_count_beliefs_in_walls_and_in_the_right_cell() -> None:
 
 @pytest.mark.slow
 def test_quick_benchmark_writes_every_output(tmp_path: Path) -> None:
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: waiting for a busy machine does not count
     code = lb.main(["--quick", "--out", str(tmp_path), "--no-progress"])
-    elapsed = time.perf_counter() - t0
+    cpu = time.process_time() - t0
     assert code == 0
     rows = list(csv.DictReader(open(tmp_path / "runs.csv")))
     assert len(rows) == 3 * len(VARIANTS) * 3 * 2  # settings × variants × budgets × trajectories
@@ -80,8 +80,8 @@ def test_quick_benchmark_writes_every_output(tmp_path: Path) -> None:
     assert all(0.0 <= float(r["in95"]) <= 1.0 for r in summary)
     for name in ("error_over_time.png", "trajectories_walls.png", "trajectories_tide.png"):
         assert (tmp_path / name).stat().st_size > 10_000
-    # < 30 s on an idle machine; generous here because the machine is shared
-    assert elapsed < 90, elapsed
+    # ~25 s of CPU on an idle machine; generous for a shared one (cache contention)
+    assert cpu < 90, cpu
 
 
 def test_bad_arguments_exit_with_code_2(tmp_path: Path) -> None:
