@@ -829,8 +829,8 @@ class ParticleFilter:
                 sel = self._kld_indices(p, c)
             else:
                 sel = self._draw(c, rng, n)
-            for _ in range(passes - 1):  # re-weigh the resampled set by the same reading
-                sel = sel[self._draw(w[sel].cumsum(dtype=np.float64), rng, sel.size)]
+            if passes > 1:
+                sel = self._more_passes(w, sel, passes - 1)
             p = take_rows(p, sel)
         self._uniform_prior = False
         if self._yaw_unobserved:
@@ -868,6 +868,27 @@ class ParticleFilter:
                 self._work.clear()
             w = self._work[n] = motion_work(n)
         return w
+
+    def _more_passes(self, w: NDArray, sel: NDArray[np.int64], k: int) -> NDArray[np.int64]:
+        """``k`` further roulette passes: re-weigh the resampled set by the same reading.
+
+        ``sel`` indexes the set that ``w`` weighs; returns the composed indices.
+        For the roulette wheel the passes' exponential spacings come from one
+        draw (the same numbers, in the same order, as one draw per pass).
+        """
+        rng = self.rng
+        n = sel.size
+        if self.config.resampler != "multinomial":
+            for _ in range(k):
+                sel = sel[self._draw(w[sel].cumsum(dtype=np.float64), rng, n)]
+            return sel
+        w64 = w.astype(np.float64)
+        spacings = rng.standard_exponential((k, n + 1)).cumsum(axis=1)
+        for s in spacings:
+            c = w64.take(sel).cumsum()
+            pos = s[:-1] * (c[-1] / s[-1])  # sorted uniforms times the total
+            sel = sel.take(c.searchsorted(pos, side="right"), mode="clip")
+        return sel
 
     def _track_average(self, mean: float, scale: float, reading: BeaconReading) -> None:
         """Augmented MCL: short- and long-term averages of the measurement likelihood.
