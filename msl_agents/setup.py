@@ -9,6 +9,7 @@ PACKAGE = "msl_agents"
 # Console scripts: one line per entry point, "name = module:function".
 ENTRY_POINTS: list[str] = [
     "msl-optbench = msl_agents.optbench:main",
+    "msl-train = msl_agents.training.train:main",
     "scripted-driver = msl_agents.scripted_driver:main",
 ]
 
@@ -20,6 +21,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/policies", glob("policies/*.json")),
     ],
     package_data={PACKAGE: ["data/*", "data/**/*"]},
     install_requires=["setuptools"],

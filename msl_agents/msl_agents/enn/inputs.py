@@ -1,0 +1,367 @@
+"""Input specs of the ENN: what a robot's network sees (pure numpy, no rclpy).
+
+An *input spec* is a named, versioned list of features computed from one
+robot's own observation only (its gradient rays and centre reading, its pose
+*estimate*, its copy of the coverage map, the known obstacle map and the
+source reports/confirmations seen on the topics). A policy file records the
+spec (name and version) it was trained with; :func:`get_spec` refuses a
+version it does not implement, so an old policy never silently gets new inputs.
+
+Concentration scaling (every spec). A reading ``c`` (intensity units) maps to
+``s(c) = clip(log10(c / c_lo) / log10(c_hi / c_lo), 0, 1)`` with
+``c_lo = max(3·noise_std, 0.01)`` and ``c_hi = 1.0``: log-compressed so that
+a faint plume far from its source and the steep top near it both give
+usable differences between rays (the network's weights are bounded by 1, so
+it cannot amplify a raw 0.01 difference); everything below three noise
+standard deviations reads 0, the strongest sources read ~1. A ray whose end
+point is an obstacle or off the map reads **-1** (§5.4.1).
+
+Specs:
+
+``thesis5`` (version 1): the thesis's 5 inputs (§5.4, §6.2): ``s(c_k)`` of the
+five rays, -1 for obstacles. 162 weights.
+
+``frontier`` (version 1): 22 inputs, so that an agent can prefer unvisited
+ground, leave a found source and get unstuck:
+
+=====  ===================================================================
+0–4    the five rays as in ``thesis5``
+5      the centre reading ``s(c_0)`` (0 when the sensor gives no value)
+6–10   ray minus centre, ``clip(4·(s(c_k) − s(c_0)), −1, 1)``, 0 for an
+       obstacle ray: which way the concentration rises
+11–15  the coverage copy 2 × ray_length along each ray: +1 unvisited,
+       0 visited, −1 obstacle or off the map
+16–17  sin, cos of the bearing (relative to the heading) of the first step
+       of a shortest grid path to the nearest unvisited cell of the coverage
+       copy (8-connected, no corner cutting; breadth-first over at most
+       ``frontier_range`` cells); 0, 0 when there is none in range
+18     distance along that path: ``2·tanh(d / 5 m) − 1`` (−1 at the
+       frontier, → 1 far away or none)
+19     closeness of the nearest known (reported or confirmed) source,
+       ``exp(−d / 1.5 m)`` (0 when none)
+20     its bearing: sin(bearing) × feature 19 (turn away from it)
+21     progress: distance moved since the previous reading over the
+       largest possible step (thrust 2 · dt), mapped to [−1, 1] (−1: stuck)
+=====  ===================================================================
+
+The frontier field (16–18) is recomputed on readings whose tick index
+``round(t / dt)`` is a multiple of ``frontier_period`` (stamp-based, so a
+node and the training loop recompute on the same ticks) and read at the
+robot's current cell in between.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "INPUT_SPECS",
+    "FeatureExtractor",
+    "FrontierField",
+    "InputSpec",
+    "conc_scale",
+    "get_spec",
+]
+
+C_HI = 1.0
+C_LO_MIN = 0.01
+DIFF_GAIN = 4.0
+KNOWN_SCALE_M = 1.5
+FRONTIER_SCALE_M = 5.0
+UNVISITED, VISITED, OBSTACLE = -1, 0, 100
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    """A named, versioned list of input features."""
+
+    name: str
+    version: int
+    features: tuple[str, ...]
+    description: str
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of network inputs F."""
+        return len(self.features)
+
+
+_RAYS = tuple(f"ray{k}" for k in range(5))
+INPUT_SPECS: dict[str, InputSpec] = {
+    "thesis5": InputSpec(
+        "thesis5", 1, _RAYS, "the thesis's five gradient rays, log-scaled, obstacle = -1"
+    ),
+    "frontier": InputSpec(
+        "frontier",
+        1,
+        _RAYS
+        + ("centre",)
+        + tuple(f"diff{k}" for k in range(5))
+        + tuple(f"cov{k}" for k in range(5))
+        + ("frontier_sin", "frontier_cos", "frontier_dist", "known_close", "known_side",
+           "progress"),
+        "rays, centre, ray-centre differences, coverage look-ahead, frontier bearing and "
+        "distance, nearest known source, progress",
+    ),
+}
+
+
+def get_spec(name: str, version: int | None = None) -> InputSpec:
+    """The spec ``name``; raises KeyError for an unknown name or version."""
+    if name not in INPUT_SPECS:
+        raise KeyError(f"unknown input spec {name!r}; known: {', '.join(INPUT_SPECS)}")
+    spec = INPUT_SPECS[name]
+    if version is not None and int(version) != spec.version:
+        raise KeyError(f"input spec {name!r} version {version} is not implemented "
+                       f"(this build has version {spec.version})")
+    return spec
+
+
+def conc_scale(c: np.ndarray, noise_std: float) -> np.ndarray:
+    """Log-scaled concentration in [0, 1] (module doc); NaN stays NaN."""
+    lo = max(3.0 * float(noise_std), C_LO_MIN)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.log10(np.maximum(c, lo) / lo) / math.log10(C_HI / lo)
+    return np.where(np.isnan(c), np.nan, np.clip(s, 0.0, 1.0))
+
+
+# 8 neighbour offsets (dc, dr) and their unit vectors
+_NB = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]])
+_NB_UNIT = _NB / np.linalg.norm(_NB, axis=1, keepdims=True)
+_BIG = np.int16(np.iinfo(np.int16).max)
+
+
+class FrontierField:
+    """Breadth-first grid distance (cells) to the nearest unvisited cell, for many maps.
+
+    8-connected, unit cost per step, diagonal steps only when both side cells
+    are free (no corner cutting), obstacles never entered.
+    """
+
+    def __init__(self, free: np.ndarray, max_range: int = 40) -> None:
+        self.free = np.asarray(free, dtype=bool)
+        self.rows, self.cols = self.free.shape
+        self.max_range = int(max_range)
+        f = self.free
+        pad = np.pad(f, 1, constant_values=False)
+        # ok[k][r, c]: the step from cell (c - dc, r - dr) to (c, r) is allowed (geometry only)
+        self._step_ok = []
+        for dc, dr in _NB:
+            src = pad[1 - dr : 1 - dr + self.rows, 1 - dc : 1 - dc + self.cols]
+            ok = f & src
+            if dc and dr:
+                side1 = pad[1 - dr : 1 - dr + self.rows, 1 : 1 + self.cols]  # (c, r - dr)
+                side2 = pad[1 : 1 + self.rows, 1 - dc : 1 - dc + self.cols]  # (c - dc, r)
+                ok = ok & side1 & side2
+            self._step_ok.append(ok)
+
+    def distance(self, unvisited: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
+        """``(B, rows, cols)`` int16 distance in cells (``_BIG`` = none within range).
+
+        Args:
+            unvisited: ``(B, rows, cols)`` bool, the cells to reach.
+            cells: optional ``(B, N, 2)`` int (col, row) of the robots: the
+                search stops one ring after every robot's cell is reached.
+        """
+        reached = np.asarray(unvisited, dtype=bool) & self.free
+        dist = np.where(reached, np.int16(0), _BIG).astype(np.int16)
+        b = reached.shape[0]
+        if cells is not None:
+            bi = np.broadcast_to(np.arange(b)[:, None], cells.shape[:2])
+            cc = np.clip(cells[..., 0], 0, self.cols - 1)
+            rr = np.clip(cells[..., 1], 0, self.rows - 1)
+        extra = 1
+        for k in range(1, self.max_range + 1):
+            g = reached.copy()
+            for (dc, dr), ok in zip(_NB, self._step_ok, strict=True):
+                # g[r, c] |= reached[r - dr, c - dc] & ok[r, c]
+                r0, r1 = max(dr, 0), self.rows + min(dr, 0)
+                c0, c1 = max(dc, 0), self.cols + min(dc, 0)
+                g[:, r0:r1, c0:c1] |= reached[:, r0 - dr : r1 - dr, c0 - dc : c1 - dc] & ok[
+                    r0:r1, c0:c1]
+            new = g & ~reached
+            if not new.any():
+                break
+            dist[new] = k
+            reached = g
+            if cells is not None and reached[bi, rr, cc].all():
+                if extra == 0:
+                    break
+                extra -= 1
+        return dist
+
+    def direction(
+        self, dist: np.ndarray, cells: np.ndarray, which: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Unit map-frame direction ``(N, 2)`` of the first step towards the nearest
+        unvisited cell and the distance in cells ``(N,)`` (inf: none), for robots in
+        ``cells`` (N, 2) (col, row) reading map ``which`` (N,) of ``dist``."""
+        n = cells.shape[0]
+        c = np.clip(cells[:, 0], 0, self.cols - 1)
+        r = np.clip(cells[:, 1], 0, self.rows - 1)
+        own = dist[which, r, c].astype(float)
+        nb = np.full((n, 8), np.inf)
+        for k, (dc, dr) in enumerate(_NB):
+            cc, rr = c + dc, r + dr
+            inside = (cc >= 0) & (cc < self.cols) & (rr >= 0) & (rr < self.rows)
+            cci, rri = np.where(inside, cc, 0), np.where(inside, rr, 0)
+            ok = inside & self._step_ok[k][rri, cci]
+            nb[:, k] = np.where(ok, dist[which, rri, cci], np.inf)
+        nb[nb >= _BIG] = np.inf
+        own[own >= _BIG] = np.inf
+        best = nb.min(axis=1)
+        use = np.isfinite(best) & ((best < own) | (own == 0))
+        sel = (nb == best[:, None]) & use[:, None]
+        vec = sel.astype(float) @ _NB_UNIT
+        norm = np.linalg.norm(vec, axis=1)
+        good = norm > 1e-9
+        vec = np.where(good[:, None], vec / np.where(good, norm, 1.0)[:, None], 0.0)
+        d = np.where(np.isfinite(own), own, np.inf)
+        return vec, d
+
+
+class FeatureExtractor:
+    """Computes a spec's inputs ``(W, R, F)`` from batched observations (see module doc).
+
+    Args:
+        spec: the input spec.
+        free: ``(rows, cols)`` bool free cells of the known map.
+        resolution: m per cell; origin: (x, y) m of cell (0, 0)'s lower-left corner.
+        ray_angles: ``(K,)`` rad; ray_length: m; noise_std: concentration units.
+        max_step: m, thrust 2 · dt (the largest possible move per tick).
+        dt: s per tick (for the stamp-based frontier schedule).
+        frontier_period: ticks between frontier-field updates.
+        frontier_range: cells the frontier search looks.
+    """
+
+    def __init__(
+        self,
+        spec: InputSpec,
+        free: np.ndarray,
+        resolution: float,
+        ray_angles: np.ndarray,
+        ray_length: float,
+        noise_std: float,
+        max_step: float,
+        dt: float,
+        origin: tuple[float, float] = (0.0, 0.0),
+        frontier_period: int = 5,
+        frontier_range: int = 40,
+    ) -> None:
+        self.spec = spec
+        self.free = np.asarray(free, dtype=bool)
+        self.res = float(resolution)
+        self.origin = np.asarray(origin, dtype=float)
+        self.angles = np.asarray(ray_angles, dtype=float)
+        self.ray_length = float(ray_length)
+        self.noise_std = float(noise_std)
+        self.max_step = float(max_step)
+        self.dt = float(dt)
+        self.period = int(frontier_period)
+        self.field = FrontierField(self.free, frontier_range) if spec.name == "frontier" else None
+        self._dist: np.ndarray | None = None
+        self._prev_xy: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the frontier field and the previous poses (a new mission)."""
+        self._dist = None
+        self._prev_xy = None
+
+    def _cells(self, xy: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            cr = np.floor((xy - self.origin) / self.res)
+        cr = np.nan_to_num(cr, nan=-1.0, posinf=-1.0, neginf=-1.0)
+        return cr.astype(np.int64)
+
+    def __call__(
+        self,
+        t: float,
+        pose: np.ndarray,
+        rays: np.ndarray,
+        ray_obstacle: np.ndarray,
+        center: np.ndarray,
+        coverage: np.ndarray | None = None,
+        known_sources: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Inputs ``(W, R, F)``.
+
+        Args:
+            t: s, stamp of the readings.
+            pose: ``(W, R, 3)`` pose estimates.
+            rays: ``(W, R, 5)`` concentrations (NaN: obstacle / no value).
+            ray_obstacle: ``(W, R, 5)`` bool.
+            center: ``(W, R)`` centre readings.
+            coverage: ``(W, Rc, rows, cols)`` int8 coverage copies, Rc = R or 1
+                (one map shared by the team); needed by ``frontier``.
+            known_sources: ``(W, M, 2)`` m, NaN-padded; needed by ``frontier``.
+        """
+        s = conc_scale(rays, self.noise_std)
+        ray_in = np.where(ray_obstacle | np.isnan(s), -1.0, s)
+        if self.spec.name == "thesis5":
+            return ray_in
+        w, r = pose.shape[:2]
+        s0 = conc_scale(center, self.noise_std)
+        s0 = np.where(np.isnan(s0), 0.0, s0)
+        diff = np.where(ray_in < 0, 0.0, np.clip(DIFF_GAIN * (s - s0[..., None]), -1.0, 1.0))
+        diff = np.nan_to_num(diff)
+        xy, yaw = pose[..., :2], pose[..., 2]
+        assert coverage is not None and known_sources is not None
+        rc = coverage.shape[1]
+        # coverage look-ahead
+        ang = yaw[..., None] + self.angles
+        far = xy[..., None, :] + 2.0 * self.ray_length * np.stack([np.cos(ang), np.sin(ang)], -1)
+        cr = self._cells(far)  # (W, R, K, 2)
+        rows, cols = self.free.shape
+        inside = (cr[..., 0] >= 0) & (cr[..., 0] < cols) & (cr[..., 1] >= 0) & (cr[..., 1] < rows)
+        ci, ri = np.where(inside, cr[..., 0], 0), np.where(inside, cr[..., 1], 0)
+        wi = np.arange(w)[:, None, None]
+        rci = (np.arange(r)[None, :, None] if rc == r else np.zeros((1, 1, 1), int))
+        val = coverage[wi, rci, ri, ci]
+        cov_in = np.where(~inside | (val == OBSTACLE), -1.0, np.where(val == UNVISITED, 1.0, 0.0))
+        # frontier field
+        cells = self._cells(xy)  # (W, R, 2)
+        tick = int(round(t / self.dt))
+        if self._dist is None or self._dist.shape[0] != w * rc or tick % self.period == 0:
+            unv = (coverage == UNVISITED).reshape(w * rc, rows, cols)
+            cl = cells.reshape(w * rc, -1, 2) if rc == r else cells
+            self._dist = self.field.distance(unv, cl)
+        which = (np.arange(w)[:, None] * rc + (np.arange(r)[None, :] if rc == r else 0))
+        which = np.broadcast_to(which, (w, r)).reshape(-1)
+        vec, d = self.field.direction(self._dist, cells.reshape(-1, 2), which)
+        vec = vec.reshape(w, r, 2)
+        d = d.reshape(w, r) * self.res
+        rel = np.arctan2(vec[..., 1], vec[..., 0]) - yaw
+        has = np.linalg.norm(vec, axis=-1) > 0
+        f_sin = np.where(has, np.sin(rel), 0.0)
+        f_cos = np.where(has, np.cos(rel), 0.0)
+        f_dist = np.where(np.isfinite(d), 2.0 * np.tanh(d / FRONTIER_SCALE_M) - 1.0, 1.0)
+        # nearest known source
+        ks = np.asarray(known_sources, dtype=float)
+        if ks.shape[1]:
+            dxy = ks[:, None, :, :] - xy[:, :, None, :]  # (W, R, M, 2)
+            dk = np.hypot(dxy[..., 0], dxy[..., 1])
+            dk = np.where(np.isnan(dk), np.inf, dk)
+            j = np.argmin(dk, axis=2)
+            dmin = np.take_along_axis(dk, j[..., None], 2)[..., 0]
+            near = np.take_along_axis(dxy, j[..., None, None], 2)[..., 0, :]
+            close = np.where(np.isfinite(dmin), np.exp(-dmin / KNOWN_SCALE_M), 0.0)
+            side = np.sin(np.arctan2(near[..., 1], near[..., 0]) - yaw)
+            side = np.where(np.isfinite(dmin), side * close, 0.0)
+        else:
+            close = side = np.zeros((w, r))
+        # progress
+        if self._prev_xy is None or self._prev_xy.shape != xy.shape:
+            prog = np.ones((w, r))
+        else:
+            step = np.hypot(*(xy - self._prev_xy).transpose(2, 0, 1))
+            prog = 2.0 * np.clip(np.nan_to_num(step) / self.max_step, 0.0, 1.0) - 1.0
+        self._prev_xy = xy.copy()
+        out = np.concatenate(
+            [ray_in, s0[..., None], diff, cov_in,
+             np.stack([f_sin, f_cos, f_dist, close, side, prog], axis=-1)],
+            axis=-1,
+        )
+        return out

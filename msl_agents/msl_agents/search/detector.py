@@ -1,0 +1,216 @@
+"""Source detector: a local peak fit on the robot's own recent readings (pure numpy).
+
+Every tick a robot has six samples of the field: the five ray end points
+(``ray_length`` m away at the ray angles, placed with the robot's pose
+*estimate*) and its own position (the centre sensor). The detector keeps the
+last ``history`` ticks of them per robot and, whenever the strongest current
+sample is above ``min_peak``, fits a quadratic surface to the logarithm of the
+concentration by weighted least squares (weights c², i.e. inverse variance
+of log c under additive noise):
+
+    log c(u, v) ≈ θ0 + θ1 u + θ2 v + θ3 u² + θ4 uv + θ5 v²
+
+(u, v relative to the robot). A Gaussian plume is exactly quadratic in log
+space; exponential, geodesic and inverse-square plumes are close to it near
+their top. The fit proposes a peak where the gradient vanishes. It counts as
+evidence of a source only if all of these hold:
+
+* the surface is a real cap: both Hessian eigenvalues ≤ −``min_curvature``
+  (flat plateaus and ridges fail);
+* the peak lies within ``max_offset`` of the robot and within ``max_gap`` of
+  some sample (interpolated, not extrapolated);
+* the fitted peak value is ≥ ``min_peak`` and ≥ ``min_snr`` × noise_std, and
+  no more than ``max_overshoot`` × the largest sample (no wild fits);
+* the weighted RMS residual in log space is ≤ ``max_residual`` (one smooth
+  cap: rejects noise, and most merged plumes of two sources);
+* at least ``min_samples`` valid samples (obstacle rays carry none).
+
+A *report* needs ``confirm_ticks`` consecutive ticks of such evidence whose
+estimates agree within ``agree_radius``; the reported position is their mean.
+A report is suppressed when it lies within ``exclusion_radius`` of a known
+source (``SearchObs.known_sources``: anyone's reports and confirmations seen
+on the topics, so an attenuated, already confirmed source is not reported
+again) or of this robot's own earlier reports.
+
+Batched over (W, R). To save work, a robot is fitted only when its strongest
+current sample is >= ``min_peak`` and its centre reading is >= ``near_top`` ×
+that sample (near a top all six samples are close to the peak value; on a
+slope the ray pointing uphill reads far more than the robot).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from msl_agents.search.base import Detection, SearchEnv, SearchObs, SourceDetector
+
+__all__ = ["DetectorConfig", "PeakFitDetector"]
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Thresholds of :class:`PeakFitDetector` (lengths in m, concentrations in intensity units)."""
+
+    history: int = 15  # ticks of samples kept per robot
+    min_peak: float = 0.05  # fitted peak (and strongest current sample) at least this
+    min_snr: float = 8.0  # fitted peak at least this × noise_std
+    min_curvature: float = 1.0 / 64.0  # 1/m², log space (a Gaussian of spread <= 8 m)
+    max_offset: float = 1.2  # peak at most this far from the robot
+    max_gap: float = 0.6  # peak at most this far from the nearest sample
+    max_overshoot: float = 1.5  # fitted peak <= this × the largest sample
+    max_residual: float = 0.2  # weighted RMS residual of log c
+    min_samples: int = 12
+    confirm_ticks: int = 3  # consecutive agreeing fits before a report
+    agree_radius: float = 0.4
+    exclusion_radius: float = 2.0  # no report this close to a known source or own report
+    max_reports: int = 32  # per robot
+    near_top: float = 0.6  # fit only when the centre reading is >= this × the strongest sample
+
+    def __post_init__(self) -> None:
+        if self.history < 3 or self.confirm_ticks < 1 or self.min_samples < 6:
+            raise ValueError("history >= 3, confirm_ticks >= 1 and min_samples >= 6 required")
+
+
+class PeakFitDetector(SourceDetector):
+    """See the module docstring."""
+
+    def __init__(self, config: DetectorConfig | None = None) -> None:
+        self.cfg = config or DetectorConfig()
+
+    def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
+        """Start a mission: clear the sample buffers, streaks and own reports."""
+        c = self.cfg
+        w, r = env.n_worlds, env.n_robots
+        k = len(env.rays.angles) + 1
+        self.env = env
+        self.noise = float(env.rays.noise_std)
+        self.angles = np.asarray(env.rays.angles, dtype=float)
+        self.length = float(env.rays.length)
+        self.pos = np.full((w, r, c.history, k, 2), np.nan)
+        self.val = np.full((w, r, c.history, k), np.nan)
+        self.head = 0
+        self.streak = np.zeros((w, r), dtype=np.int64)
+        self.sum_xy = np.zeros((w, r, 2))
+        self.last_xy = np.full((w, r, 2), np.nan)
+        self.peak_c = np.zeros((w, r))
+        self.own = np.full((w, r, c.max_reports, 2), np.nan)
+        self.n_own = np.zeros((w, r), dtype=np.int64)
+
+    # ------------------------------------------------------------------ fitting
+    def _fit(self, pos: np.ndarray, val: np.ndarray, centre: np.ndarray) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray
+    ]:
+        """Fit N robots' samples ``pos`` (N, S, 2), ``val`` (N, S) around ``centre`` (N, 2).
+
+        Returns (ok (N,) bool, peak (N, 2) m map frame, peak value (N,)).
+        """
+        c = self.cfg
+        floor = max(3.0 * self.noise, 1e-3)
+        good = np.isfinite(val) & np.all(np.isfinite(pos), axis=-1) & (val > floor)
+        n_good = good.sum(axis=1)
+        u = np.where(good, pos[..., 0] - centre[:, None, 0], 0.0)
+        v = np.where(good, pos[..., 1] - centre[:, None, 1], 0.0)
+        z = np.log(np.where(good, val, 1.0))
+        wts = np.where(good, np.square(np.where(good, val, 0.0)), 0.0)
+        a = np.stack([np.ones_like(u), u, v, u * u, u * v, v * v], axis=-1)  # (N, S, 6)
+        aw = a * wts[..., None]
+        awt = aw.transpose(0, 2, 1)
+        m = awt @ a  # (N, 6, 6)
+        rhs = (awt @ z[..., None])[..., 0]
+        tr = np.trace(m, axis1=1, axis2=2)
+        m = m + (1e-9 * np.maximum(tr, 1e-12))[:, None, None] * np.eye(6)
+        theta = np.linalg.solve(m, rhs[..., None])[..., 0]
+        hess = np.stack([np.stack([2 * theta[:, 3], theta[:, 4]], -1),
+                         np.stack([theta[:, 4], 2 * theta[:, 5]], -1)], -2)  # (N, 2, 2)
+        grad = theta[:, 1:3]
+        det = np.linalg.det(hess)
+        safe = np.abs(det) > 1e-12
+        hinv = np.linalg.inv(np.where(safe[:, None, None], hess, np.eye(2)))
+        p = -np.einsum("nij,nj->ni", hinv, grad)
+        zp = theta[:, 0] + 0.5 * np.einsum("ni,ni->n", grad, p)
+        eig_max = np.linalg.eigvalsh(hess)[:, -1]
+        resid = z - (a @ theta[..., None])[..., 0]
+        rms = np.sqrt(np.sum(wts * resid**2, axis=1) / np.maximum(wts.sum(axis=1), 1e-300))
+        gap = np.min(np.where(good, np.hypot(u - p[:, None, 0], v - p[:, None, 1]), np.inf),
+                     axis=1)
+        vmax = np.max(np.where(good, val, -np.inf), axis=1)
+        with np.errstate(over="ignore"):
+            peak = np.exp(np.minimum(zp, 50.0))
+        ok = (
+            safe
+            & (n_good >= c.min_samples)
+            & (eig_max <= -c.min_curvature)
+            & (np.hypot(p[:, 0], p[:, 1]) <= c.max_offset)
+            & (gap <= c.max_gap)
+            & (peak >= max(c.min_peak, c.min_snr * self.noise))
+            & (peak <= c.max_overshoot * vmax)
+            & (rms <= c.max_residual)
+        )
+        return ok, p + centre, peak
+
+    # ------------------------------------------------------------------ update
+    def update(self, obs: SearchObs) -> list[Detection]:
+        """Account this tick's readings; returns the new reports."""
+        c = self.cfg
+        pose = obs.pose
+        ang = pose[..., 2:3] + self.angles
+        ends = pose[..., None, :2] + self.length * np.stack([np.cos(ang), np.sin(ang)], -1)
+        h = self.head
+        self.pos[:, :, h, :-1] = ends
+        self.pos[:, :, h, -1] = pose[..., :2]
+        rays = np.where(obs.ray_obstacle, np.nan, obs.rays)
+        self.val[:, :, h, :-1] = rays
+        self.val[:, :, h, -1] = obs.center
+        self.head = (h + 1) % c.history
+        cur = np.concatenate([rays, obs.center[..., None]], axis=-1)
+        top = np.max(np.where(np.isnan(cur), -np.inf, cur), axis=-1)
+        # cheap pre-filter: a strong sample, and the robot itself not far below it
+        # (near a top every sample is close to the peak value; on a slope the far ray is not)
+        with np.errstate(invalid="ignore"):
+            strong = (top >= c.min_peak) & (obs.center >= c.near_top * top)
+        strong &= obs.active & np.all(np.isfinite(pose[..., :2]), axis=-1)
+        wi, ri = np.nonzero(strong)
+        evidence = np.zeros(strong.shape, dtype=bool)
+        if wi.size:
+            n = wi.size
+            ok, peak_xy, peak_c = self._fit(
+                self.pos[wi, ri].reshape(n, -1, 2), self.val[wi, ri].reshape(n, -1),
+                pose[wi, ri, :2])
+            evidence[wi[ok], ri[ok]] = True
+            wi, ri, peak_xy, peak_c = wi[ok], ri[ok], peak_xy[ok], peak_c[ok]
+            last = self.last_xy[wi, ri]
+            agree = np.hypot(*(peak_xy - last).T) <= c.agree_radius  # NaN last -> False
+            cont = agree & (self.streak[wi, ri] > 0)
+            self.streak[wi, ri] = np.where(cont, self.streak[wi, ri] + 1, 1)
+            self.sum_xy[wi, ri] = np.where(cont[:, None], self.sum_xy[wi, ri] + peak_xy, peak_xy)
+            self.last_xy[wi, ri] = peak_xy
+            self.peak_c[wi, ri] = np.maximum(np.where(cont, self.peak_c[wi, ri], 0.0), peak_c)
+        # no evidence this tick: the streak breaks
+        self.streak[~evidence] = 0
+        self.last_xy[~evidence] = np.nan
+        due = np.argwhere(self.streak >= c.confirm_ticks)
+        out: list[Detection] = []
+        for w, r in due:
+            xy = self.sum_xy[w, r] / self.streak[w, r]
+            self.streak[w, r] = 0
+            self.last_xy[w, r] = np.nan
+            if self._suppressed(obs, int(w), int(r), xy):
+                continue
+            k = self.n_own[w, r]
+            if k < c.max_reports:
+                self.own[w, r, k] = xy
+                self.n_own[w, r] += 1
+            out.append(Detection(int(w), int(r), float(xy[0]), float(xy[1]),
+                                 c.agree_radius / 2.0, float(self.peak_c[w, r])))
+        return out
+
+    def _suppressed(self, obs: SearchObs, w: int, r: int, xy: np.ndarray) -> bool:
+        rad = self.cfg.exclusion_radius
+        known = obs.known_sources[w] if obs.known_sources.size else np.zeros((0, 2))
+        pts = np.concatenate([known, self.own[w, r, : self.n_own[w, r]]], axis=0)
+        if pts.size == 0:
+            return False
+        d = np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1])
+        return bool(np.any(d[np.isfinite(d)] < rad))

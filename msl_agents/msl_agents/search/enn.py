@@ -1,0 +1,94 @@
+"""The evolved search agents as a :class:`~msl_agents.search.base.SearchStrategy`.
+
+Each served robot's command comes from its own network inputs only (its
+readings, its pose estimate, its coverage copy, the known map and the
+reported/confirmed sources: :mod:`msl_agents.enn.inputs`), so a team of
+``EnnStrategy`` robots cooperates only through the shared coverage map
+(oblivious cooperation, §5.2, §7.2).
+
+One instance can run P different policies at once (training: every member of
+the population on copies of one world): world ``w`` uses policy
+``w // (W / P)``. The node and the benchmark use one policy (P = 1).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from msl_agents.enn.inputs import FeatureExtractor, InputSpec
+from msl_agents.enn.net import Arch, forward, outputs_to_command
+from msl_agents.enn.policy import Policy, load_policy
+from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
+
+__all__ = ["EnnStrategy"]
+
+
+class EnnStrategy(SearchStrategy):
+    """Drives robots with evolved networks.
+
+    Args:
+        policy: a :class:`~msl_agents.enn.policy.Policy` (or None: the shipped one).
+        weights: optional ``(P, D)`` weights that replace the policy's (training);
+            the policy then only gives the architecture and input spec.
+        frontier_period: ticks between frontier-field updates (see inputs).
+    """
+
+    name: ClassVar[str] = "enn"
+    team_coupled: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        policy: Policy | None = None,
+        weights: np.ndarray | None = None,
+        frontier_period: int = 5,
+    ) -> None:
+        self.policy = policy if policy is not None else load_policy()
+        self.arch: Arch = self.policy.arch
+        self.spec: InputSpec = self.policy.spec
+        w = self.policy.weights if weights is None else weights
+        w = np.asarray(w, dtype=float)
+        self.weights = w[None] if w.ndim == 1 else w  # (P, D)
+        if self.weights.shape[1] != self.arch.n_params:
+            raise ValueError(f"weights need {self.arch.n_params} columns, got {self.weights.shape}")
+        self.frontier_period = int(frontier_period)
+        self.env: SearchEnv | None = None
+        self.features: FeatureExtractor | None = None
+
+    def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
+        """Start a mission (``rng`` is unused: the policy is deterministic)."""
+        p = self.weights.shape[0]
+        if env.n_worlds % p:
+            raise ValueError(f"{env.n_worlds} worlds cannot be split among {p} policies")
+        self.env = env
+        g = env.grid
+        self.features = FeatureExtractor(
+            self.spec,
+            g.free_mask,
+            g.resolution,
+            env.rays.angles,
+            env.rays.length,
+            env.rays.noise_std,
+            env.limits.thrust2 * env.limits.dt,
+            env.limits.dt,
+            origin=g.origin,
+            frontier_period=self.frontier_period,
+        )
+
+    def inputs(self, obs: SearchObs) -> np.ndarray:
+        """The network inputs ``(W, R, F)`` of this tick."""
+        assert self.features is not None, "call reset() first"
+        return self.features(obs.t, obs.pose, obs.rays, obs.ray_obstacle, obs.center,
+                             obs.coverage, obs.known_sources)
+
+    def act(self, obs: SearchObs) -> np.ndarray:
+        """(W, R, 2) commands (v m/s, ω rad/s); 0 for inactive robots."""
+        assert self.env is not None, "call reset() first"
+        x = self.inputs(obs)
+        w, r, f = x.shape
+        p = self.weights.shape[0]
+        out = forward(self.arch, self.weights, x.reshape(p, w // p, r, f)).reshape(w, r, -1)
+        lim = self.env.limits
+        cmd = outputs_to_command(out, lim.thrust1, lim.thrust2, lim.max_omega)
+        return np.where(obs.active[..., None], cmd, 0.0)

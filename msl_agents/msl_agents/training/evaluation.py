@@ -1,0 +1,75 @@
+"""One evaluation task: a batch of teams on one world (runs in a worker process).
+
+Everything a task needs travels as plain data (a world seed or a scenario
+name, the weights, a few numbers), so it runs the same in a local process
+pool and on a Dask worker; the world is rebuilt from its seed there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from msl_agents.enn.inputs import get_spec
+from msl_agents.enn.net import Arch
+from msl_agents.enn.policy import Policy
+from msl_agents.search.detector import DetectorConfig, PeakFitDetector
+from msl_agents.search.enn import EnnStrategy
+from msl_agents.training.rollout import run_teams
+from msl_agents.training.worlds import GENERATOR
+from msl_sim.scenario import find_scenario, load_scenario
+from msl_sim.world import World
+
+__all__ = ["TaskSpec", "evaluate_task", "world_for"]
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What to evaluate: ``world`` is a generated-world seed (int) or a scenario name/path."""
+
+    world: int | str
+    family: str | None
+    spec: str  # input spec name
+    n_hidden: int
+    episode_s: float  # cap on the episode length (s); the scenario's max_time if smaller
+    rollout_seed: int
+    stop_when_done: bool = False
+    n_robots: int = 0  # 0: the scenario's search agents
+
+
+@lru_cache(maxsize=16)
+def world_for(world: int | str, family: str | None) -> World:
+    """The World of a generated seed or a shipped scenario (cached per process)."""
+    if isinstance(world, str):
+        return World(load_scenario(find_scenario(world)))
+    return World(GENERATOR(int(world), family))
+
+
+def evaluate_task(task: TaskSpec, weights: np.ndarray) -> dict[str, np.ndarray]:
+    """Run ``weights`` (B, D) as B teams on the task's world; per-team result arrays.
+
+    Keys: ``homing``, ``exploration``, ``found_fraction``, ``all_found_t`` (s,
+    inf: not all), ``reports``, ``true_reports`` (B,), ``episode_s`` (scalar).
+    """
+    world = world_for(task.world, task.family)
+    spec = get_spec(task.spec)
+    arch = Arch(spec.n_inputs, task.n_hidden)
+    w = np.asarray(weights, dtype=float)
+    pol = Policy(arch, spec, w[0])
+    n_robots = task.n_robots or world.scenario.robots.search_agents
+    episode = min(task.episode_s, world.scenario.mission.max_time)
+    n_ticks = int(round(episode / world.dt))
+    res = run_teams(world, EnnStrategy(pol, weights=w), PeakFitDetector(DetectorConfig()),
+                    w.shape[0], n_robots, n_ticks, np.random.default_rng(task.rollout_seed),
+                    stop_when_done=task.stop_when_done)
+    return {
+        "homing": res.homing,
+        "exploration": res.exploration,
+        "found_fraction": res.found_fraction,
+        "all_found_t": res.all_found_t,
+        "reports": res.reports.astype(float),
+        "true_reports": res.true_reports.astype(float),
+        "episode_s": np.float64(episode),
+    }
