@@ -15,14 +15,24 @@ space; exponential, geodesic and inverse-square plumes are close to it near
 their top. The fit proposes a peak where the gradient vanishes. It counts as
 evidence of a source only if all of these hold:
 
-* the surface is a real cap: both Hessian eigenvalues ≤ −``min_curvature``
-  (flat plateaus and ridges fail);
+* the surface is a real cap: both Hessian eigenvalues ≤ −``min_curvature``,
+  and the larger one lies ``curvature_t`` standard errors below zero (its
+  standard error from the fit's covariance s²·(AᵀWA)⁻¹, s² the weighted
+  residual variance): flat plateaus, ridges and caps fitted to noise fail;
 * the peak lies within ``max_offset`` of the robot and within ``max_gap`` of
   some sample (interpolated, not extrapolated);
 * the fitted peak value is ≥ ``min_peak`` and ≥ ``min_snr`` × noise_std, and
-  no more than ``max_overshoot`` × the largest sample (no wild fits);
+  no more than ``max_overshoot`` × the largest sample + 3 noise_std (no wild
+  extrapolation, e.g. into a wall);
+* the peak lies in a free cell of the known map, at least ``wall_clearance``
+  from every obstacle cell: a plume leaking through a wall (the Euclidean
+  profiles do) has its highest free-space values along the wall, which is a
+  local maximum of the readings but not a source;
 * the weighted RMS residual in log space is ≤ ``max_residual`` (one smooth
   cap: rejects noise, and most merged plumes of two sources);
+* the peak position's standard error (delta method on p = −H⁻¹g with the
+  fit's covariance) is ≤ ``max_position_se``: a broad, flat top is only
+  reported once the robot has sampled it well enough to place it;
 * at least ``min_samples`` valid samples (obstacle rays carry none).
 
 A *report* needs ``confirm_ticks`` consecutive ticks of such evidence whose
@@ -34,8 +44,8 @@ again) or of this robot's own earlier reports.
 
 Batched over (W, R). To save work, a robot is fitted only when its strongest
 current sample is >= ``min_peak`` and its centre reading is >= ``near_top`` ×
-that sample (near a top all six samples are close to the peak value; on a
-slope the ray pointing uphill reads far more than the robot).
+that sample − 3 noise_std (near a top all six samples are close to the peak
+value; on a slope the ray pointing uphill reads clearly more than the robot).
 """
 
 from __future__ import annotations
@@ -59,14 +69,17 @@ class DetectorConfig:
     min_curvature: float = 1.0 / 64.0  # 1/m², log space (a Gaussian of spread <= 8 m)
     max_offset: float = 1.2  # peak at most this far from the robot
     max_gap: float = 0.6  # peak at most this far from the nearest sample
-    max_overshoot: float = 1.5  # fitted peak <= this × the largest sample
+    max_overshoot: float = 1.25  # fitted peak <= this × the largest sample + 3 noise_std
+    curvature_t: float = 3.0  # the cap's curvature must be this many standard errors below 0
+    wall_clearance: float = 0.25  # peak at least this far from any obstacle cell
+    max_position_se: float = 0.3  # standard error of the fitted peak position at most this
     max_residual: float = 0.2  # weighted RMS residual of log c
     min_samples: int = 12
     confirm_ticks: int = 3  # consecutive agreeing fits before a report
     agree_radius: float = 0.4
     exclusion_radius: float = 2.0  # no report this close to a known source or own report
     max_reports: int = 32  # per robot
-    near_top: float = 0.6  # fit only when the centre reading is >= this × the strongest sample
+    near_top: float = 0.92  # fit only when centre >= this × strongest sample − 3 noise_std
 
     def __post_init__(self) -> None:
         if self.history < 3 or self.confirm_ticks < 1 or self.min_samples < 6:
@@ -93,6 +106,7 @@ class PeakFitDetector(SourceDetector):
         self.head = 0
         self.streak = np.zeros((w, r), dtype=np.int64)
         self.sum_xy = np.zeros((w, r, 2))
+        self.sum_se = np.zeros((w, r))
         self.last_xy = np.full((w, r, 2), np.nan)
         self.peak_c = np.zeros((w, r))
         self.own = np.full((w, r, c.max_reports, 2), np.nan)
@@ -100,11 +114,12 @@ class PeakFitDetector(SourceDetector):
 
     # ------------------------------------------------------------------ fitting
     def _fit(self, pos: np.ndarray, val: np.ndarray, centre: np.ndarray) -> tuple[
-        np.ndarray, np.ndarray, np.ndarray
+        np.ndarray, np.ndarray, np.ndarray, np.ndarray
     ]:
         """Fit N robots' samples ``pos`` (N, S, 2), ``val`` (N, S) around ``centre`` (N, 2).
 
-        Returns (ok (N,) bool, peak (N, 2) m map frame, peak value (N,)).
+        Returns (ok (N,) bool, peak (N, 2) m map frame, peak value (N,), standard
+        error of the peak position (N,) m).
         """
         c = self.cfg
         floor = max(3.0 * self.noise, 1e-3)
@@ -130,25 +145,58 @@ class PeakFitDetector(SourceDetector):
         hinv = np.linalg.inv(np.where(safe[:, None, None], hess, np.eye(2)))
         p = -np.einsum("nij,nj->ni", hinv, grad)
         zp = theta[:, 0] + 0.5 * np.einsum("ni,ni->n", grad, p)
-        eig_max = np.linalg.eigvalsh(hess)[:, -1]
+        evals, evecs = np.linalg.eigh(hess)
+        eig_max, e = evals[:, -1], evecs[:, :, -1]  # (N,), (N, 2)
         resid = z - (a @ theta[..., None])[..., 0]
-        rms = np.sqrt(np.sum(wts * resid**2, axis=1) / np.maximum(wts.sum(axis=1), 1e-300))
+        wsum = np.maximum(wts.sum(axis=1), 1e-300)
+        rms = np.sqrt(np.sum(wts * resid**2, axis=1) / wsum)
+        # standard error of the largest Hessian eigenvalue: Cov(θ) = s²·M⁻¹ with s² the
+        # weighted residual variance, and dλ/d(θ3, θ4, θ5) = (2e0², 2e0e1, 2e1²)
+        s2 = np.sum(wts * resid**2, axis=1) / np.maximum(n_good - 6, 1)
+        cov = s2[:, None, None] * np.linalg.inv(m)[:, 3:, 3:]
+        gl = np.stack([2 * e[:, 0] ** 2, 2 * e[:, 0] * e[:, 1], 2 * e[:, 1] ** 2], -1)
+        se = np.sqrt(np.maximum(np.einsum("ni,nij,nj->n", gl, cov, gl), 0.0))
+        # standard error of the peak position (delta method on p = -H⁻¹ g):
+        # dp = -H⁻¹ (dg + dH p), over θ1..θ5
+        full = s2[:, None, None] * np.linalg.inv(m)[:, 1:, 1:]  # (N, 5, 5)
+        px, py = p[:, 0], p[:, 1]
+        zero, one = np.zeros_like(px), np.ones_like(px)
+        dv = np.stack([np.stack([one, zero], -1), np.stack([zero, one], -1),
+                       np.stack([2 * px, zero], -1), np.stack([py, px], -1),
+                       np.stack([zero, 2 * py], -1)], -1)  # (N, 2, 5)
+        jac = -hinv @ dv
+        cov_p = jac @ full @ jac.transpose(0, 2, 1)
+        pos_se = np.sqrt(np.maximum(np.trace(cov_p, axis1=1, axis2=2), 0.0))
         gap = np.min(np.where(good, np.hypot(u - p[:, None, 0], v - p[:, None, 1]), np.inf),
                      axis=1)
         vmax = np.max(np.where(good, val, -np.inf), axis=1)
         with np.errstate(over="ignore"):
             peak = np.exp(np.minimum(zp, 50.0))
+        abs_p = p + centre
         ok = (
             safe
             & (n_good >= c.min_samples)
             & (eig_max <= -c.min_curvature)
+            & (eig_max + c.curvature_t * se <= 0.0)
             & (np.hypot(p[:, 0], p[:, 1]) <= c.max_offset)
             & (gap <= c.max_gap)
             & (peak >= max(c.min_peak, c.min_snr * self.noise))
-            & (peak <= c.max_overshoot * vmax)
+            & (peak <= c.max_overshoot * vmax + 3.0 * self.noise)
             & (rms <= c.max_residual)
+            & (pos_se <= c.max_position_se)
+            & self._clear(abs_p)
         )
-        return ok, p + centre, peak
+        return ok, abs_p, peak, pos_se
+
+    def _clear(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) bool: points (N, 2) lie in free cells, >= wall_clearance from obstacle cells."""
+        g = self.env.grid
+        ok = g.is_free(xy)
+        d = self.cfg.wall_clearance
+        for dx, dy in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d), (d, d), (d, -d), (-d, d),
+                       (-d, -d)):
+            ok &= g.is_free(xy + np.array([dx, dy]) * (0.7071 if dx and dy else 1.0))
+        return ok
 
     # ------------------------------------------------------------------ update
     def update(self, obs: SearchObs) -> list[Detection]:
@@ -169,22 +217,23 @@ class PeakFitDetector(SourceDetector):
         # cheap pre-filter: a strong sample, and the robot itself not far below it
         # (near a top every sample is close to the peak value; on a slope the far ray is not)
         with np.errstate(invalid="ignore"):
-            strong = (top >= c.min_peak) & (obs.center >= c.near_top * top)
+            strong = (top >= c.min_peak) & (obs.center >= c.near_top * top - 3.0 * self.noise)
         strong &= obs.active & np.all(np.isfinite(pose[..., :2]), axis=-1)
         wi, ri = np.nonzero(strong)
         evidence = np.zeros(strong.shape, dtype=bool)
         if wi.size:
             n = wi.size
-            ok, peak_xy, peak_c = self._fit(
+            ok, peak_xy, peak_c, pos_se = self._fit(
                 self.pos[wi, ri].reshape(n, -1, 2), self.val[wi, ri].reshape(n, -1),
                 pose[wi, ri, :2])
             evidence[wi[ok], ri[ok]] = True
-            wi, ri, peak_xy, peak_c = wi[ok], ri[ok], peak_xy[ok], peak_c[ok]
+            wi, ri, peak_xy, peak_c, pos_se = wi[ok], ri[ok], peak_xy[ok], peak_c[ok], pos_se[ok]
             last = self.last_xy[wi, ri]
             agree = np.hypot(*(peak_xy - last).T) <= c.agree_radius  # NaN last -> False
             cont = agree & (self.streak[wi, ri] > 0)
             self.streak[wi, ri] = np.where(cont, self.streak[wi, ri] + 1, 1)
             self.sum_xy[wi, ri] = np.where(cont[:, None], self.sum_xy[wi, ri] + peak_xy, peak_xy)
+            self.sum_se[wi, ri] = np.where(cont, self.sum_se[wi, ri] + pos_se, pos_se)
             self.last_xy[wi, ri] = peak_xy
             self.peak_c[wi, ri] = np.maximum(np.where(cont, self.peak_c[wi, ri], 0.0), peak_c)
         # no evidence this tick: the streak breaks
@@ -194,6 +243,7 @@ class PeakFitDetector(SourceDetector):
         out: list[Detection] = []
         for w, r in due:
             xy = self.sum_xy[w, r] / self.streak[w, r]
+            se = float(self.sum_se[w, r] / self.streak[w, r])
             self.streak[w, r] = 0
             self.last_xy[w, r] = np.nan
             if self._suppressed(obs, int(w), int(r), xy):
@@ -202,8 +252,8 @@ class PeakFitDetector(SourceDetector):
             if k < c.max_reports:
                 self.own[w, r, k] = xy
                 self.n_own[w, r] += 1
-            out.append(Detection(int(w), int(r), float(xy[0]), float(xy[1]),
-                                 c.agree_radius / 2.0, float(self.peak_c[w, r])))
+            out.append(Detection(int(w), int(r), float(xy[0]), float(xy[1]), max(se, 0.05),
+                                 float(self.peak_c[w, r])))
         return out
 
     def _suppressed(self, obs: SearchObs, w: int, r: int, xy: np.ndarray) -> bool:

@@ -8,10 +8,12 @@ its detector looks for sources, its strategy answers with a command, and the
 batch steps. Perfect localization: the pose estimate is the true pose.
 
 Source reports are handled like the mission does, with the contract's lags
-and without the MDP agent's travel: a report within ``confirm_radius`` of a
-true source that is not yet confirmed counts as true and confirms that source
-(the batch attenuates it ``CONFIRM_LAG_S`` after the report's stamp, §7.3);
-any other report is false. Every report joins the team's
+and without the MDP agent's travel: the first report within ``confirm_radius`` of a
+true source confirms that source (the batch attenuates it ``CONFIRM_LAG_S``
+after the report's stamp, §7.3). A report is *true* when it lies within
+``confirm_radius`` of a source whose confirmation has not been applied yet
+(so a teammate's duplicate inside the lag counts, as it would in the
+mission; it is also counted in ``duplicates``); any other report is false. Every report joins the team's
 ``known_sources`` ``REPORT_LAG_S`` after its stamp. Times to find a source are
 the stamps of the true reports, so the times here are shorter than a
 mission's by the MDP agent's drive to each report.
@@ -67,6 +69,7 @@ class RolloutResult:
     found_t: np.ndarray  # (B, S) s, stamp of the first true report of each source (inf: never)
     reports: np.ndarray  # (B,) reports made
     true_reports: np.ndarray  # (B,) reports within confirm radius of an unconfirmed source
+    duplicates: np.ndarray  # (B,) true reports of a source already reported (still unconfirmed)
     duration: float  # s simulated
 
     @property
@@ -99,6 +102,7 @@ def run_teams(
     rng: np.random.Generator,
     starts: np.ndarray | None = None,
     stop_when_done: bool = True,
+    report_log: list[dict] | None = None,
 ) -> RolloutResult:
     """Run ``n_teams`` teams for ``n_ticks`` ticks (module doc).
 
@@ -107,6 +111,8 @@ def run_teams(
         strategy, detector: batched over (B = n_teams, R = n_robots); reset here.
         starts: ``(R, 3)`` or ``(B, R, 3)`` start poses; default the world's.
         stop_when_done: end early once every team has found every source.
+        report_log: if given, one dict per report is appended (team, robot, t, x, y,
+            nearest source, its distance, whether it was already found, true/false).
     """
     B, R = int(n_teams), int(n_robots)
     sim = BatchSim(world, n_worlds=B, n_robots=R, rng=rng)
@@ -130,6 +136,7 @@ def run_teams(
     known_queue: list[tuple[float, int, np.ndarray]] = []
     reports = np.zeros(B, dtype=np.int64)
     true_rep = np.zeros(B, dtype=np.int64)
+    duplicates = np.zeros(B, dtype=np.int64)
     homing = np.zeros(B)
     active = np.ones((B, R), dtype=bool)
     angles = np.asarray(world.ray_angles)
@@ -164,8 +171,22 @@ def run_teams(
             reports[w] += 1
             known_queue.append((t, w, xy))
             d = np.hypot(src[:, 0] - xy[0], src[:, 1] - xy[1])
-            cand = (~confirmed[w]) & (d <= mission.confirm_radius)
-            if cand.any():
+            near = d <= mission.confirm_radius
+            cand = (~confirmed[w]) & near
+            # true: within the radius of a source whose confirmation has not been applied
+            # yet (a duplicate of a report still in the lag counts, as in the mission)
+            hit = bool(cand.any())
+            if not hit and bool(np.any(near & ~sim.confirmed[w])):
+                true_rep[w] += 1
+                duplicates[w] += 1
+            if report_log is not None:
+                j = int(np.argmin(d))
+                report_log.append({"team": w, "robot": det.robot, "t": t, "x": det.x, "y": det.y,
+                                   "nearest": j, "distance": float(d[j]),
+                                   "already_found": bool(confirmed[w, j]),
+                                   "true": hit or bool(np.any(near & ~sim.confirmed[w])),
+                                   "peak": det.concentration})
+            if hit:
                 i = int(np.argmin(np.where(cand, d, np.inf)))
                 confirmed[w, i] = True
                 found_t[w, i] = t
@@ -186,4 +207,4 @@ def run_teams(
     homing = (homing + (int(n_ticks) - ticks)) / int(n_ticks)
     visited = (cov != UNVISITED) & (cov != OBSTACLE) & reach
     expl = visited.sum(axis=(1, 2)) / n_reach
-    return RolloutResult(homing, expl, found_t, reports, true_rep, ticks * dt)
+    return RolloutResult(homing, expl, found_t, reports, true_rep, duplicates, ticks * dt)

@@ -67,10 +67,10 @@ class TrainConfig:
     seed: int = 1
     inputs: str = "frontier"
     hidden: int = 20
-    population: int = 40
-    generations: int = 24
+    population: int = 32
+    generations: int = 20
     worlds: int = 4  # fresh training worlds per generation
-    episode: float = 90.0  # s, cap on each training episode
+    episode: float = 80.0  # s, cap on each training episode
     validation: int = 8  # held-out validation worlds for picking the deployed member
     validation_episode: float = 300.0  # s, cap (the world's max_time if smaller)
     variation: str = "sbx"  # sbx | hybrid
