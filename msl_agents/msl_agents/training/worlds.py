@@ -9,7 +9,10 @@ is sent. Families (all with a border wall, 1 m cells):
 * ``rooms``  — a grid of 2×2 … 3×3 rooms joined by doorways (and a few
   missing wall pieces),
 * ``maze``   — a depth-first maze of 1-cell corridors with extra openings
-  so it has loops (like ``maze_three``).
+  so it has loops (like ``maze_three``),
+* ``caves``  — cellular-automaton caverns: *held out*, never drawn for
+  training (``family=None`` draws one of :data:`FAMILIES` only), used to test
+  generalisation to a kind of world the agents have never seen.
 
 Sizes 14–32 × 10–22 cells; 1–4 sources of every profile (gaussian,
 inverse_square, exponential, geodesic), intensity 0.3–1.0, spread 1.5–5 m
@@ -31,9 +34,11 @@ import numpy as np
 
 from msl_sim.scenario import PROFILES, Scenario, free_region, parse_scenario
 
-__all__ = ["FAMILIES", "GENERATOR", "sample_scenario", "world_seed"]
+__all__ = ["FAMILIES", "GENERATOR", "HELDOUT_FAMILIES", "sample_scenario", "world_seed"]
 
 FAMILIES = ("open", "walls", "rooms", "maze")
+#: Families training never sees (held-out validation of generalisation).
+HELDOUT_FAMILIES = ("caves",)
 _TIDES = ("low", "medium", "high", "random")
 
 
@@ -133,8 +138,21 @@ def _maze(rng: np.random.Generator, rows: int, cols: int) -> np.ndarray:
     return g
 
 
+def _caves(rng: np.random.Generator, rows: int, cols: int) -> np.ndarray:
+    """Cellular-automaton caverns (fill 42 %, four 4-5 smoothing steps)."""
+    g = rng.random((rows, cols)) < 0.42
+    for _ in range(4):
+        pad = np.pad(g, 1, constant_values=True)
+        n = sum(pad[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols]
+                for dr in (-1, 0, 1) for dc in (-1, 0, 1)) - g
+        g = np.where(g, n >= 4, n >= 5)
+    g[0, :] = g[-1, :] = True
+    g[:, 0] = g[:, -1] = True
+    return g
+
+
 _MAKERS: dict[str, Callable[[np.random.Generator, int, int], np.ndarray]] = {
-    "open": _open, "walls": _walls, "rooms": _rooms, "maze": _maze,
+    "open": _open, "walls": _walls, "rooms": _rooms, "maze": _maze, "caves": _caves,
 }
 
 
@@ -151,7 +169,7 @@ def sample_scenario(seed: int, family: str | None = None, name: str | None = Non
     rng = np.random.default_rng(int(seed))
     fam = family or FAMILIES[int(rng.integers(len(FAMILIES)))]
     if fam not in _MAKERS:
-        raise ValueError(f"unknown family {fam!r}; known: {', '.join(FAMILIES)}")
+        raise ValueError(f"unknown family {fam!r}; known: {', '.join(_MAKERS)}")
     for _attempt in range(50):
         rows, cols = int(rng.integers(10, 23)), int(rng.integers(14, 33))
         g = _MAKERS[fam](rng, rows, cols)
