@@ -115,7 +115,7 @@ def mark_points(
         r = np.floor((pts[..., 1] - origin[1]) / resolution)
         ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
     n_maps = int(np.prod(lead)) if lead else 1
-    which = np.broadcast_to(np.arange(n_maps).reshape(lead + (1,)), pts.shape[:-1])
+    which = np.broadcast_to(np.arange(n_maps).reshape((*lead, 1)), pts.shape[:-1])
     key = which.astype(np.int64) * (rows * cols) + (
         np.where(ok, r, 0) * cols + np.where(ok, c, 0)).astype(np.int64)
     key = np.unique(key[ok])

@@ -79,7 +79,7 @@ def test_noise_alone_never_triggers_a_report() -> None:
     rng = np.random.default_rng(5)
     steps = rng.uniform(-0.3, 0.3, (1500, 1)).cumsum(0)
     yaw = steps[:, 0]
-    xy = np.cumsum(0.05 * np.stack([np.cos(yaw), np.sin(yaw)], -1), 0) + [10.0, 6.0]
+    xy = np.cumsum(0.05 * np.stack([np.cos(yaw), np.sin(yaw)], -1), 0) + np.array([10.0, 6.0])
     path = np.concatenate([xy, yaw[:, None]], -1)
     assert _drive(lambda p: np.full(p.shape[:-1], 0.04), path, noise=0.01, seed=1) == []
 

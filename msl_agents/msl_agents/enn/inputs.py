@@ -97,12 +97,9 @@ INPUT_SPECS: dict[str, InputSpec] = {
     "frontier": InputSpec(
         "frontier",
         1,
-        _RAYS
-        + ("centre",)
-        + tuple(f"diff{k}" for k in range(5))
-        + tuple(f"cov{k}" for k in range(5))
-        + ("frontier_sin", "frontier_cos", "frontier_dist", "known_close", "known_side",
-           "progress"),
+        (*_RAYS, "centre", *(f"diff{k}" for k in range(5)), *(f"cov{k}" for k in range(5)),
+         "frontier_sin", "frontier_cos", "frontier_dist", "known_close", "known_side",
+         "progress"),
         "rays, centre, ray-centre differences, coverage look-ahead, frontier bearing and "
         "distance, nearest known source, progress",
     ),
@@ -323,7 +320,7 @@ class FeatureExtractor:
         cov_in = np.where(~inside | (val == OBSTACLE), -1.0, np.where(val == UNVISITED, 1.0, 0.0))
         # frontier field
         cells = self._cells(xy)  # (W, R, 2)
-        tick = int(round(t / self.dt))
+        tick = round(t / self.dt)
         if self._dist is None or self._dist.shape[0] != w * rc or tick % self.period == 0:
             unv = (coverage == UNVISITED).reshape(w * rc, rows, cols)
             cl = cells.reshape(w * rc, -1, 2) if rc == r else cells

@@ -6,7 +6,7 @@
       "format": "msl-enn-policy", "format_version": 1,
       "architecture": {"inputs": F, "hidden": 20, "outputs": 2, "activation": "sigmoid",
                        "weight_bound": 1.0,
-                       "layout": "W1[inputs][hidden], b1[hidden], W2[hidden][outputs], b2[outputs]"},
+                       "layout": "W1[inputs][hidden], b1[hidden], W2[hidden][outputs], ..."},
       "input_spec": {"name": "frontier", "version": 1, "features": [...]},
       "output_mapping": "thrust: o0 > 0.5 -> thrust2 else thrust1; yaw: (2*o1 - 1)*max_omega",
       "weights": [D numbers],
@@ -100,7 +100,7 @@ def project_version() -> str:
         from importlib.metadata import version
 
         return version("msl_agents")
-    except Exception:  # noqa: BLE001 - not installed (source tree)
+    except Exception:
         return "unknown"
 
 

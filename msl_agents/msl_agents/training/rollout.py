@@ -13,7 +13,8 @@ true source confirms that source (the batch attenuates it ``CONFIRM_LAG_S``
 after the report's stamp, §7.3). A report is *true* when it lies within
 ``confirm_radius`` of a source whose confirmation has not been applied yet
 (so a teammate's duplicate inside the lag counts, as it would in the
-mission; it is also counted in ``duplicates``); any other report is false. Every report joins the team's
+mission; it is also counted in ``duplicates``); any other report is false.
+Every report joins the team's
 ``known_sources`` ``REPORT_LAG_S`` after its stamp. Times to find a source are
 the stamps of the true reports, so the times here are shorter than a
 mission's by the MDP agent's drive to each report.

@@ -36,9 +36,9 @@ from typing import Any
 import numpy as np
 
 from msl_agents.enn.policy import load_policy
+from msl_agents.search.base import SearchStrategy
 from msl_agents.search.detector import PeakFitDetector
 from msl_agents.search.enn import EnnStrategy
-from msl_agents.search.base import SearchStrategy
 from msl_agents.training.baselines import LawnmowerStrategy
 from msl_agents.training.evaluation import world_for
 from msl_agents.training.rollout import run_teams
@@ -71,7 +71,7 @@ def run_one(world: int | str, family: str | None, kind: str, arg: str, n_runs: i
     """``n_runs`` runs of one strategy on one world; per-run results as lists."""
     w = world_for(world, family)
     sc = w.scenario
-    n_ticks = int(round(sc.mission.max_time / w.dt))
+    n_ticks = round(sc.mission.max_time / w.dt)
     t0 = time.perf_counter()
     res = run_teams(w, _strategy(kind, arg), PeakFitDetector(), n_runs,
                     sc.robots.search_agents, n_ticks, np.random.default_rng(seed),

@@ -219,7 +219,7 @@ def sample_scenario(seed: int, family: str | None = None, name: str | None = Non
         }
         try:
             return parse_scenario(doc, origin=doc["name"])
-        except Exception:  # noqa: BLE001 - e.g. robots do not fit around the start: redraw
+        except Exception:
             continue
     raise RuntimeError(f"could not draw a {fam} world from seed {seed}")
 
