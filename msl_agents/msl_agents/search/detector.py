@@ -35,7 +35,8 @@ evidence of a source only if all of these hold:
   reported once the robot has sampled it well enough to place it;
 * at least ``min_samples`` valid samples (obstacle rays carry none).
 
-A *report* needs ``confirm_ticks`` consecutive ticks of such evidence whose
+Each robot is fitted every ``fit_every`` ticks (staggered over the robots).
+A *report* needs ``confirm_ticks`` consecutive fits of such evidence whose
 estimates agree within ``agree_radius``; the reported position is their mean.
 A report is suppressed when it lies within ``exclusion_radius`` of a known
 source (``SearchObs.known_sources``: anyone's reports and confirmations seen
@@ -79,6 +80,7 @@ class DetectorConfig:
     agree_radius: float = 0.4
     exclusion_radius: float = 2.0  # no report this close to a known source or own report
     max_reports: int = 32  # per robot
+    fit_every: int = 2  # fit each robot every this many ticks (staggered), to save work
     near_top: float = 0.92  # fit only when centre >= this × strongest sample − 3 noise_std
 
     def __post_init__(self) -> None:
@@ -110,6 +112,7 @@ class PeakFitDetector(SourceDetector):
         self.last_xy = np.full((w, r, 2), np.nan)
         self.peak_c = np.zeros((w, r))
         self.own = np.full((w, r, c.max_reports, 2), np.nan)
+        self.tick = 0
         self.n_own = np.zeros((w, r), dtype=np.int64)
 
     # ------------------------------------------------------------------ fitting
@@ -136,7 +139,8 @@ class PeakFitDetector(SourceDetector):
         rhs = (awt @ z[..., None])[..., 0]
         tr = np.trace(m, axis1=1, axis2=2)
         m = m + (1e-9 * np.maximum(tr, 1e-12))[:, None, None] * np.eye(6)
-        theta = np.linalg.solve(m, rhs[..., None])[..., 0]
+        minv = np.linalg.inv(m)
+        theta = (minv @ rhs[..., None])[..., 0]
         hess = np.stack([np.stack([2 * theta[:, 3], theta[:, 4]], -1),
                          np.stack([theta[:, 4], 2 * theta[:, 5]], -1)], -2)  # (N, 2, 2)
         grad = theta[:, 1:3]
@@ -153,12 +157,12 @@ class PeakFitDetector(SourceDetector):
         # standard error of the largest Hessian eigenvalue: Cov(θ) = s²·M⁻¹ with s² the
         # weighted residual variance, and dλ/d(θ3, θ4, θ5) = (2e0², 2e0e1, 2e1²)
         s2 = np.sum(wts * resid**2, axis=1) / np.maximum(n_good - 6, 1)
-        cov = s2[:, None, None] * np.linalg.inv(m)[:, 3:, 3:]
+        cov = s2[:, None, None] * minv[:, 3:, 3:]
         gl = np.stack([2 * e[:, 0] ** 2, 2 * e[:, 0] * e[:, 1], 2 * e[:, 1] ** 2], -1)
         se = np.sqrt(np.maximum(np.einsum("ni,nij,nj->n", gl, cov, gl), 0.0))
         # standard error of the peak position (delta method on p = -H⁻¹ g):
         # dp = -H⁻¹ (dg + dH p), over θ1..θ5
-        full = s2[:, None, None] * np.linalg.inv(m)[:, 1:, 1:]  # (N, 5, 5)
+        full = s2[:, None, None] * minv[:, 1:, 1:]  # (N, 5, 5)
         px, py = p[:, 0], p[:, 1]
         zero, one = np.zeros_like(px), np.ones_like(px)
         dv = np.stack([np.stack([one, zero], -1), np.stack([zero, one], -1),
@@ -219,8 +223,17 @@ class PeakFitDetector(SourceDetector):
         with np.errstate(invalid="ignore"):
             strong = (top >= c.min_peak) & (obs.center >= c.near_top * top - 3.0 * self.noise)
         strong &= obs.active & np.all(np.isfinite(pose[..., :2]), axis=-1)
-        wi, ri = np.nonzero(strong)
-        evidence = np.zeros(strong.shape, dtype=bool)
+        strong &= ~self._near_known(obs, pose[..., :2])
+        # fit every fit_every-th tick per robot (staggered over robots); skipped robots
+        # keep their streak
+        tick = self.tick
+        self.tick += 1
+        stagger = (np.arange(strong.shape[0])[:, None] + np.arange(strong.shape[1])[None, :]
+                   + tick) % c.fit_every == 0
+        fit_now = strong & stagger
+        wi, ri = np.nonzero(fit_now)
+        evidence = ~strong | ~stagger  # True = no reason to break the streak this tick
+        evidence &= strong
         if wi.size:
             n = wi.size
             ok, peak_xy, peak_c, pos_se = self._fit(
@@ -236,7 +249,7 @@ class PeakFitDetector(SourceDetector):
             self.sum_se[wi, ri] = np.where(cont, self.sum_se[wi, ri] + pos_se, pos_se)
             self.last_xy[wi, ri] = peak_xy
             self.peak_c[wi, ri] = np.maximum(np.where(cont, self.peak_c[wi, ri], 0.0), peak_c)
-        # no evidence this tick: the streak breaks
+        # not strong, or fitted without evidence: the streak breaks
         self.streak[~evidence] = 0
         self.last_xy[~evidence] = np.nan
         due = np.argwhere(self.streak >= c.confirm_ticks)
@@ -255,6 +268,24 @@ class PeakFitDetector(SourceDetector):
             out.append(Detection(int(w), int(r), float(xy[0]), float(xy[1]), max(se, 0.05),
                                  float(self.peak_c[w, r])))
         return out
+
+    def _near_known(self, obs: SearchObs, xy: np.ndarray) -> np.ndarray:
+        """(W, R) bool: robots so close to a known source or an own report that any peak
+        they could fit (within max_offset) would be suppressed anyway."""
+        rad = self.cfg.exclusion_radius - self.cfg.max_offset
+        if rad <= 0:
+            return np.zeros(xy.shape[:2], dtype=bool)
+        near = np.zeros(xy.shape[:2], dtype=bool)
+        if obs.known_sources.size:
+            d = np.hypot(xy[:, :, None, 0] - obs.known_sources[:, None, :, 0],
+                         xy[:, :, None, 1] - obs.known_sources[:, None, :, 1])
+            near |= np.any(d < rad, axis=2)  # NaN compares False
+        if self.n_own.any():
+            m = int(self.n_own.max())
+            own = self.own[:, :, :m]
+            d = np.hypot(xy[..., None, 0] - own[..., 0], xy[..., None, 1] - own[..., 1])
+            near |= np.any(d < rad, axis=2)
+        return near
 
     def _suppressed(self, obs: SearchObs, w: int, r: int, xy: np.ndarray) -> bool:
         rad = self.cfg.exclusion_radius

@@ -72,7 +72,7 @@ class TrainConfig:
     worlds: int = 4  # fresh training worlds per generation
     episode: float = 80.0  # s, cap on each training episode
     validation: int = 8  # held-out validation worlds for picking the deployed member
-    validation_episode: float = 300.0  # s, cap (the world's max_time if smaller)
+    validation_episode: float = 200.0  # s, cap (the world's max_time if smaller)
     variation: str = "sbx"  # sbx | hybrid
     family: str | None = None  # None: every family
 
