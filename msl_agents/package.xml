@@ -8,6 +8,9 @@
   <license>Apache-2.0</license>
 
   <exec_depend>msl_interfaces</exec_depend>
+  <!-- offline tools only (msl-train, validation): the world model -->
+  <exec_depend>msl_sim</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -15,6 +18,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

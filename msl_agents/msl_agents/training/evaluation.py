@@ -18,7 +18,7 @@ from msl_agents.enn.policy import Policy
 from msl_agents.search.detector import DetectorConfig, PeakFitDetector
 from msl_agents.search.enn import EnnStrategy
 from msl_agents.training.rollout import run_teams
-from msl_agents.training.worlds import GENERATOR
+from msl_agents.training.worlds import GENERATOR, sample_scenario, validation_world
 from msl_sim.scenario import find_scenario, load_scenario
 from msl_sim.world import World
 
@@ -27,7 +27,12 @@ __all__ = ["TaskSpec", "evaluate_task", "world_for"]
 
 @dataclass(frozen=True)
 class TaskSpec:
-    """What to evaluate: ``world`` is a generated-world seed (int) or a scenario name/path."""
+    """What to evaluate: ``world`` is a generated-world seed (int) or a scenario name/path.
+
+    ``pool`` says where an int seed comes from: ``train`` (the training generator),
+    ``validation`` (held-out benchmark-family seeds), ``own`` (this package's sampler,
+    e.g. the held-out ``caves`` family).
+    """
 
     world: int | str
     family: str | None
@@ -37,14 +42,21 @@ class TaskSpec:
     rollout_seed: int
     stop_when_done: bool = False
     n_robots: int = 0  # 0: the scenario's search agents
+    pool: str = "train"
 
 
 @lru_cache(maxsize=16)
-def world_for(world: int | str, family: str | None) -> World:
-    """The World of a generated seed or a shipped scenario (cached per process)."""
+def world_for(world: int | str, family: str | None, pool: str = "train") -> World:
+    """The World of a generated seed (from ``pool``) or a shipped scenario (cached)."""
     if isinstance(world, str):
         return World(load_scenario(find_scenario(world)))
-    return World(GENERATOR(int(world), family))
+    if pool == "train":
+        return World(GENERATOR(int(world), family))
+    if pool == "validation":
+        return World(validation_world(int(world), family))
+    if pool == "own":
+        return World(sample_scenario(int(world), family))
+    raise ValueError(f"unknown world pool {pool!r}")
 
 
 def evaluate_task(task: TaskSpec, weights: np.ndarray) -> dict[str, np.ndarray]:
@@ -53,7 +65,7 @@ def evaluate_task(task: TaskSpec, weights: np.ndarray) -> dict[str, np.ndarray]:
     Keys: ``homing``, ``exploration``, ``found_fraction``, ``all_found_t`` (s,
     inf: not all), ``reports``, ``true_reports`` (B,), ``episode_s`` (scalar).
     """
-    world = world_for(task.world, task.family)
+    world = world_for(task.world, task.family, task.pool)
     spec = get_spec(task.spec)
     arch = Arch(spec.n_inputs, task.n_hidden)
     w = np.asarray(weights, dtype=float)

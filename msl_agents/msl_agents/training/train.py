@@ -70,7 +70,7 @@ class TrainConfig:
     population: int = 32
     generations: int = 20
     worlds: int = 4  # fresh training worlds per generation
-    episode: float = 80.0  # s, cap on each training episode
+    episode: float = 120.0  # s, cap on each training episode (dt 0.2 s worlds: 600 ticks)
     validation: int = 8  # held-out validation worlds for picking the deployed member
     validation_episode: float = 200.0  # s, cap (the world's max_time if smaller)
     variation: str = "sbx"  # sbx | hybrid
@@ -284,7 +284,7 @@ def train(
         vtasks = [
             TaskSpec(world_seed(cfg.seed, VALIDATION_STREAM, k), cfg.family, cfg.inputs,
                      cfg.hidden, cfg.validation_episode, world_seed(cfg.seed, 99, k),
-                     stop_when_done=True)
+                     stop_when_done=True, pool="validation")
             for k in range(cfg.validation)
         ]
         vres = _evaluate(executor, vtasks, px)

@@ -4,8 +4,10 @@
         [--heldout N] [--heldout-base 424242] [--workers 2] [--out DIR]
 
 For each *world set* — the shipped scenarios (``--shipped``: ``--seeds`` runs
-each) and ``--heldout`` generated worlds from a seed base training never uses
-(all training families plus the held-out ``caves`` family, one run each) —
+each) and ``--heldout`` generated worlds (one run each): the benchmark
+families at seeds from ``VALIDATION_SEEDS`` (never trained on, never
+benchmarked; group ``heldout``) and this package's ``caves`` family, a kind of
+world training never sees (group ``heldout_family``) —
 every strategy runs with the same seeds: each ENN policy given, the lawnmower
 at the scripted driver's defaults (0.5 m/s) and a fast lawnmower (thrust 2,
 1.5 m/s). Runs use :func:`msl_agents.training.rollout.run_teams` with the
@@ -42,7 +44,7 @@ from msl_agents.search.enn import EnnStrategy
 from msl_agents.training.baselines import LawnmowerStrategy
 from msl_agents.training.evaluation import world_for
 from msl_agents.training.rollout import run_teams
-from msl_agents.training.worlds import FAMILIES, HELDOUT_FAMILIES, world_seed
+from msl_agents.training.worlds import HELDOUT_FAMILIES, TRAIN_FAMILIES, world_seed
 
 __all__ = ["main", "run_one", "summarise", "wilson"]
 
@@ -67,9 +69,9 @@ def _strategy(kind: str, arg: str) -> SearchStrategy:
 
 
 def run_one(world: int | str, family: str | None, kind: str, arg: str, n_runs: int,
-            seed: int) -> dict[str, Any]:
+            seed: int, pool: str = "validation") -> dict[str, Any]:
     """``n_runs`` runs of one strategy on one world; per-run results as lists."""
-    w = world_for(world, family)
+    w = world_for(world, family, pool)
     sc = w.scenario
     n_ticks = round(sc.mission.max_time / w.dt)
     t0 = time.perf_counter()
@@ -127,13 +129,14 @@ def _jobs(args: argparse.Namespace) -> list[tuple[str, tuple]]:
         for name in list_scenarios():
             for kind, arg in strategies:
                 jobs.append(("shipped", (name, None, kind, arg, args.seeds,
-                                         int(world_for(name, None).scenario.seed))))
-    fams = FAMILIES + HELDOUT_FAMILIES
+                                         int(world_for(name, None).scenario.seed), "shipped")))
+    fams = [(f, "validation") for f in TRAIN_FAMILIES] + [(f, "own") for f in HELDOUT_FAMILIES]
     for k in range(args.heldout):
-        fam = fams[k % len(fams)]
+        fam, pool = fams[k % len(fams)]
         ws = world_seed(args.heldout_base, 7, k)
+        group = "heldout" if pool == "validation" else "heldout_family"
         for kind, arg in strategies:
-            jobs.append(("heldout", (ws, fam, kind, arg, 1, ws % (2**31))))
+            jobs.append((group, (ws, fam, kind, arg, 1, ws % (2**31), pool)))
     return jobs
 
 

@@ -22,8 +22,11 @@ direction; gradient noise 0.005–0.02; 2 search agents (3 in a fifth of the
 worlds); start on a random free cell. Every source is reachable from the
 start (the scenario validation checks it).
 
-``msl_sim.scenario.generate`` (the benchmark's scenario families) replaces
-this sampler once it is on main: :data:`GENERATOR` is the one line to change.
+Training uses the benchmark's scenario families instead
+(:func:`bench_world`, :data:`GENERATOR`): ``msl_sim.scenario.generate``
+with seeds from its ``TRAINING_SEEDS`` only, so training never sees a
+benchmark or validation world. This module's own families remain for the
+held-out ``caves`` family (never trained on) and for small, fast test worlds.
 """
 
 from __future__ import annotations
@@ -33,8 +36,14 @@ from collections.abc import Callable
 import numpy as np
 
 from msl_sim.scenario import PROFILES, Scenario, free_region, parse_scenario
+from msl_sim.scenario.generate import FAMILIES as BENCH_FAMILIES
+from msl_sim.scenario.generate import TRAINING_SEEDS, VALIDATION_SEEDS, generate_scenario
 
-__all__ = ["FAMILIES", "GENERATOR", "HELDOUT_FAMILIES", "sample_scenario", "world_seed"]
+__all__ = ["FAMILIES", "GENERATOR", "HELDOUT_FAMILIES", "TRAIN_FAMILIES", "bench_world",
+           "sample_scenario", "validation_world", "world_seed"]
+
+#: The benchmark families training draws from (every one of msl_sim.scenario.generate).
+TRAIN_FAMILIES: tuple[str, ...] = tuple(BENCH_FAMILIES)
 
 FAMILIES = ("open", "walls", "rooms", "maze")
 #: Families training never sees (held-out validation of generalisation).
@@ -224,6 +233,23 @@ def sample_scenario(seed: int, family: str | None = None, name: str | None = Non
     raise RuntimeError(f"could not draw a {fam} world from seed {seed}")
 
 
-#: The world generator training uses: ``(seed, family) -> Scenario``. Swap for
-#: ``msl_sim.scenario.generate`` once the benchmark's scenario families land.
-GENERATOR: Callable[[int, str | None], Scenario] = sample_scenario
+def _pick(seed: int, family: str | None, seeds: range) -> tuple[str, int]:
+    fam = family or TRAIN_FAMILIES[int(seed) % len(TRAIN_FAMILIES)]
+    return fam, seeds[(int(seed) // len(TRAIN_FAMILIES)) % len(seeds)]
+
+
+def bench_world(seed: int, family: str | None = None) -> Scenario:
+    """A training world: benchmark family ``family`` (None: chosen by the seed) at a
+    generator seed from ``TRAINING_SEEDS`` derived from ``seed`` (any int >= 0)."""
+    fam, s = _pick(seed, family, TRAINING_SEEDS)
+    return generate_scenario(fam, s)
+
+
+def validation_world(seed: int, family: str | None = None) -> Scenario:
+    """A held-out world: like :func:`bench_world` but from ``VALIDATION_SEEDS``."""
+    fam, s = _pick(seed, family, VALIDATION_SEEDS)
+    return generate_scenario(fam, s)
+
+
+#: The world generator training uses: ``(seed, family) -> Scenario``.
+GENERATOR: Callable[[int, str | None], Scenario] = bench_world
