@@ -34,7 +34,7 @@ ground, leave a found source and get unstuck:
 16–17  sin, cos of the bearing (relative to the heading) of the first step
        of a shortest grid path to the nearest unvisited cell of the coverage
        copy (8-connected, no corner cutting; breadth-first over at most
-       ``frontier_range`` cells); 0, 0 when there is none in range
+       ``frontier_range`` = 30 cells); 0, 0 when there is none in range
 18     distance along that path: ``2·tanh(d / 5 m) − 1`` (−1 at the
        frontier, → 1 far away or none)
 19     closeness of the nearest known (reported or confirmed) source,
@@ -45,7 +45,7 @@ ground, leave a found source and get unstuck:
 =====  ===================================================================
 
 The frontier field (16–18) is recomputed on readings whose tick index
-``round(t / dt)`` is a multiple of ``frontier_period`` (stamp-based, so a
+``round(t / dt)`` is a multiple of ``frontier_period`` = 10 (stamp-based, so a
 node and the training loop recompute on the same ticks) and read at the
 robot's current cell in between.
 """
@@ -163,14 +163,17 @@ class FrontierField:
             cells: optional ``(B, N, 2)`` int (col, row) of the robots: the
                 search stops one ring after every robot's cell is reached.
         """
-        reached = np.asarray(unvisited, dtype=bool) & self.free
-        dist = np.where(reached, np.int16(0), _BIG).astype(np.int16)
-        b = reached.shape[0]
+        reached_all = np.asarray(unvisited, dtype=bool) & self.free
+        dist = np.where(reached_all, np.int16(0), _BIG).astype(np.int16)
+        b = reached_all.shape[0]
+        # maps still growing; a map drops out one ring after all its robots' cells are
+        # reached (or when it stops growing), so the work shrinks as maps finish
+        idx = np.arange(b)
+        reached = reached_all
+        extra = np.ones(b, dtype=np.int64)
         if cells is not None:
-            bi = np.broadcast_to(np.arange(b)[:, None], cells.shape[:2])
             cc = np.clip(cells[..., 0], 0, self.cols - 1)
             rr = np.clip(cells[..., 1], 0, self.rows - 1)
-        extra = 1
         for k in range(1, self.max_range + 1):
             g = reached.copy()
             for (dc, dr), ok in zip(_NB, self._step_ok, strict=True):
@@ -180,14 +183,19 @@ class FrontierField:
                 g[:, r0:r1, c0:c1] |= reached[:, r0 - dr : r1 - dr, c0 - dc : c1 - dc] & ok[
                     r0:r1, c0:c1]
             new = g & ~reached
-            if not new.any():
+            grew = new.any(axis=(1, 2))
+            sub = dist[idx]
+            sub[new] = k
+            dist[idx] = sub
+            keep = grew
+            if cells is not None:
+                done = g[np.arange(idx.size)[:, None], rr[idx], cc[idx]].all(axis=1)
+                extra[idx[done]] -= 1
+                keep = keep & ~(done & (extra[idx] < 0))
+            if not keep.any():
                 break
-            dist[new] = k
-            reached = g
-            if cells is not None and reached[bi, rr, cc].all():
-                if extra == 0:
-                    break
-                extra -= 1
+            idx = idx[keep]
+            reached = g[keep]
         return dist
 
     def direction(
@@ -245,8 +253,8 @@ class FeatureExtractor:
         max_step: float,
         dt: float,
         origin: tuple[float, float] = (0.0, 0.0),
-        frontier_period: int = 5,
-        frontier_range: int = 40,
+        frontier_period: int = 10,
+        frontier_range: int = 30,
     ) -> None:
         self.spec = spec
         self.free = np.asarray(free, dtype=bool)

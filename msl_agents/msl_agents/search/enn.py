@@ -42,7 +42,7 @@ class EnnStrategy(SearchStrategy):
         self,
         policy: Policy | None = None,
         weights: np.ndarray | None = None,
-        frontier_period: int = 5,
+        frontier_period: int = 10,
     ) -> None:
         self.policy = policy if policy is not None else load_policy()
         self.arch: Arch = self.policy.arch

@@ -67,10 +67,10 @@ class TrainConfig:
     seed: int = 1
     inputs: str = "frontier"
     hidden: int = 20
-    population: int = 32
-    generations: int = 20
-    worlds: int = 4  # fresh training worlds per generation
-    episode: float = 120.0  # s, cap on each training episode (dt 0.2 s worlds: 600 ticks)
+    population: int = 24
+    generations: int = 16
+    worlds: int = 3  # fresh training worlds per generation
+    episode: float = 100.0  # s, cap on each training episode (dt 0.2 s worlds: 500 ticks)
     validation: int = 8  # held-out validation worlds for picking the deployed member
     validation_episode: float = 200.0  # s, cap (the world's max_time if smaller)
     variation: str = "sbx"  # sbx | hybrid
