@@ -120,8 +120,9 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _jobs(args: argparse.Namespace) -> list[tuple[str, tuple]]:
-    strategies = [("enn", p) for p in (args.policy or [""])]
-    strategies += [("lawnmower", "0.5"), ("lawnmower", "1.5")]
+    strategies = [] if args.baselines_only else [("enn", p) for p in (args.policy or [""])]
+    if not args.enn_only:
+        strategies += [("lawnmower", "0.5"), ("lawnmower", "1.5")]
     jobs: list[tuple[str, tuple]] = []
     if args.shipped:
         from msl_sim.scenario import list_scenarios
@@ -156,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--heldout-base", type=int, default=424242)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=Path("enn_validation"))
+    p.add_argument("--enn-only", action="store_true", help="skip the lawnmower baselines")
+    p.add_argument("--baselines-only", action="store_true", help="only the lawnmower baselines")
     a = p.parse_args(argv)
     jobs = _jobs(a)
     t0 = time.perf_counter()
