@@ -178,3 +178,27 @@ def test_rollout_confirms_a_found_source_after_the_lag_and_counts_it_once() -> N
     assert np.isinf(res.found_t[0, 1])
     assert res.homing[0] > 0 and 0 < res.exploration[0] < 1
     assert REPORT_LAG_S > 0 and CONFIRM_LAG_S > 0
+
+
+def test_training_and_validation_worlds_come_from_disjoint_seed_ranges() -> None:
+    from msl_agents.training.worlds import TRAIN_FAMILIES, _pick
+    from msl_sim.scenario.generate import TRAINING_SEEDS, VALIDATION_SEEDS, seed_role
+
+    for s in (0, 1, 12345, 2**32 - 1):
+        fam, gs = _pick(s, None, TRAINING_SEEDS)
+        assert fam in TRAIN_FAMILIES and seed_role(gs) == "training"
+        assert seed_role(_pick(s, None, VALIDATION_SEEDS)[1]) == "validation"
+    assert "caves" not in TRAIN_FAMILIES
+
+
+def test_summarise_counts_success_median_time_precision_and_recall() -> None:
+    from msl_agents.training.validate import summarise
+
+    runs = [{"all_found_t": [10.0, None, 30.0], "reports": [2, 1, 3], "true_reports": [2, 0, 3],
+             "found": [2, 1, 2], "sources": 2}]
+    s = summarise(runs)
+    assert s["runs"] == 3 and s["success"] == 2
+    assert s["median_time_s"] == 30.0
+    assert s["precision"] == pytest.approx(5 / 6) and s["recall"] == pytest.approx(5 / 6)
+    s2 = summarise([{**runs[0], "all_found_t": [None, None, 5.0]}])
+    assert s2["median_time_s"] is None  # more than half never found everything
