@@ -37,8 +37,28 @@ def test_no_agent_planner_or_localization_node_reads_ground_truth(launch, ros):
     def names() -> set[str]:
         return {n for n, _ns in ros.get_node_names_and_namespaces()}
 
-    assert spin_until(ros, lambda: expected | {"msl_sim"} <= names(), timeout=30), names()
-    spin_until(ros, lambda: False, timeout=1.0)  # let every subscription be discovered
+    assert spin_until(ros, lambda: expected | {"msl_sim"} <= names(), timeout=90), names()
+
+    def subscriptions() -> dict[str, frozenset[str]]:
+        out = {}
+        for name, ns in ros.get_node_names_and_namespaces():
+            try:
+                subs = ros.get_subscriber_names_and_types_by_node(name, ns)
+            except Exception:  # a node that just went away (NodeNameNonExistentError)
+                continue
+            out[f"{ns}/{name}"] = frozenset(t for t, _ in subs)
+        return out
+
+    def discovered() -> bool:
+        # every node reads something (at least /map or its pose): an empty list means its
+        # subscriptions are not discovered yet, and checking it would prove nothing
+        subs = subscriptions()
+        mine = {k: v for k, v in subs.items() if k.rsplit("/", 1)[-1] in expected | {"msl_sim"}}
+        return (len(mine) >= len(expected) + 1 and all(mine.values())
+                and "/agent_0/pose" in subs.get("//msl_sim", subs.get("/msl_sim", frozenset())))
+
+    assert spin_until(ros, discovered, timeout=90), subscriptions()
+    spin_until(ros, lambda: False, timeout=1.0)  # late endpoints of the same nodes
     checked = 0
     for name, ns in ros.get_node_names_and_namespaces():
         if name in ALLOWED or name.startswith("pytest_"):
