@@ -63,9 +63,11 @@ fi
 # ------------------------------------------------------- 3. colcon build
 # shellcheck disable=SC1091
 . "$WS/env.sh"
-PACKAGES=(msl_interfaces msl_sim msl_agents msl_planner msl_localization)
+# tf2_msgs: vendored upstream interface package (no wheel exists), see upstream/README.md
+PACKAGES=(tf2_msgs msl_interfaces msl_sim msl_agents msl_planner msl_localization)
+pkg_dir() { case "$1" in tf2_msgs) echo "$WS/upstream/$1" ;; *) echo "$ROOT/$1" ;; esac; }
 pkg_hash() {
-  (cd "$ROOT/$1" && find . -type f -not -path '*/__pycache__/*' -not -path '*.egg-info*' \
+  (cd "$(pkg_dir "$1")" && find . -type f -not -path '*/__pycache__/*' -not -path '*.egg-info*' \
      -not -path './test/*' -print0 | sort -z | xargs -0 sha1sum) | sha1sum | cut -d' ' -f1
 }
 changed=()
@@ -76,7 +78,7 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 base_paths=()
-for p in "${PACKAGES[@]}"; do base_paths+=("$ROOT/$p"); done
+for p in "${PACKAGES[@]}"; do base_paths+=("$(pkg_dir "$p")"); done
 if [ "${#changed[@]}" -gt 0 ]; then
   log "building: ${changed[*]}"
   # --symlink-install leaves links to files that were moved or deleted since the

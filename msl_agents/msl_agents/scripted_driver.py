@@ -25,7 +25,15 @@ from msl_runtime import contract as C
 from msl_runtime import params as P
 from msl_runtime.errors import ParameterError
 from msl_runtime.msgconv import grid_from_msg, pose_xyyaw
-from msl_runtime.ros_common import Throttle, fast_publisher, qos, spin_node, stamp_ns
+from msl_runtime.params import param
+from msl_runtime.ros_common import (
+    Throttle,
+    fast_publisher,
+    monitored_subscription,
+    qos,
+    spin_node,
+    stamp_ns,
+)
 from msl_runtime.waypoints import (
     FollowerConfig,
     GridRouter,
@@ -40,19 +48,25 @@ NODE_NAME = "scripted_driver"
 class DriverConfig:
     """Parameters of the scripted driver (defaults mirrored in config/scripted_driver.yaml)."""
 
-    robots: tuple[str, ...] = ("",)  # "" = the node's own namespace (relative topics)
-    pattern: str = "lawnmower"  # lawnmower | waypoints | idle
-    waypoints: tuple[float, ...] = (0.0, 0.0)  # x0, y0, x1, y1, ... (m), pattern=waypoints
-    spacing: float = 1.5  # m between lawnmower lanes
-    team_index: int = -1  # lane group of the first robot; -1: its index in `robots`
-    team_size: int = 0  # lanes split among this many robots; 0: len(robots)
-    speed: float = 0.5  # m/s
-    max_yaw_rate: float = 1.0  # rad/s
-    tolerance: float = 0.3  # m
-    loop: bool = True  # restart the pattern when done
-    report_sources: bool = False  # publish /sources/reported at concentration peaks
-    report_threshold: float = 0.4  # concentration a peak must exceed to be reported
-    report_separation: float = 2.0  # m between two reports of one robot
+    robots: tuple[str, ...] = param(
+        ("",), "robots to drive; '' = the node's own namespace (relative topics)")
+    pattern: str = param("lawnmower", "lawnmower | waypoints | idle")
+    waypoints: tuple[float, ...] = param((0.0, 0.0), "x0, y0, x1, y1, ... (pattern waypoints)",
+                                         "m")
+    spacing: float = param(1.5, "distance between lawnmower lanes", "m")
+    team_index: int = param(-1, "lane group of the first robot; -1: its index in robots")
+    team_size: int = param(0, "lanes are split among this many robots; 0: len(robots)")
+    speed: float = param(0.5, "forward speed", "m/s")
+    max_yaw_rate: float = param(1.0, "largest commanded yaw rate", "rad/s")
+    tolerance: float = param(0.3, "a waypoint is reached within this distance", "m")
+    loop: bool = param(True, "restart the pattern when done")
+    report_sources: bool = param(False, "publish /sources/reported at concentration peaks")
+    report_threshold: float = param(0.4, "concentration a peak must exceed to be reported")
+    report_separation: float = param(2.0, "least distance between two reports of one robot",
+                                     "m")
+    sensor_qos: str = param(
+        "best_effort", "reliability of the pose / gradient subscriptions: best_effort "
+        "(accepts reliable and best-effort publishers) | reliable")
 
     def validate(self) -> None:
         """Raise ParameterError naming the first bad field."""
@@ -65,6 +79,10 @@ class DriverConfig:
                 raise ParameterError(name, "must be > 0")
         if len(set(self.robots)) != len(self.robots):
             raise ParameterError("robots", "duplicate robot names")
+        try:
+            C.sensor_subscription(self.sensor_qos)
+        except ValueError as exc:
+            raise ParameterError("sensor_qos", str(exc)) from None
 
 
 class ScriptedDriver(Node):
@@ -86,18 +104,19 @@ class ScriptedDriver(Node):
                                                  qos(C.SOURCES_REPORTED.qos))
                            if self.cfg.report_sources else None)
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
+        sensor = C.sensor_subscription(self.cfg.sensor_qos)
         for i, robot in enumerate(self.cfg.robots):
             pose_topic = C.robot_topic(robot, C.POSE) if robot else C.POSE.name
             cmd_topic = C.robot_topic(robot, C.CMD_VEL) if robot else C.CMD_VEL.name
             self.pubs[robot] = fast_publisher(self, TwistStamped, cmd_topic, C.CMD_VEL.qos)
             if self.cfg.report_sources:
                 grad_topic = C.robot_topic(robot, C.GRADIENT) if robot else C.GRADIENT.name
-                self.create_subscription(
-                    GradientReading, grad_topic,
-                    lambda msg, robot=robot: self._on_gradient(robot, msg), qos(C.GRADIENT.qos))
-            self.create_subscription(
-                PoseWithCovarianceStamped, pose_topic,
-                lambda msg, robot=robot, i=i: self._on_pose(robot, i, msg), qos(C.POSE.qos))
+                monitored_subscription(
+                    self, GradientReading, grad_topic, sensor,
+                    lambda msg, robot=robot: self._on_gradient(robot, msg), self.throttle)
+            monitored_subscription(
+                self, PoseWithCovarianceStamped, pose_topic, sensor,
+                lambda msg, robot=robot, i=i: self._on_pose(robot, i, msg), self.throttle)
 
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:

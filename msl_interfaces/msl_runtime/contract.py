@@ -39,6 +39,8 @@ DEFAULT = QosSpec()
 LATCHED = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 1)
 SENSOR = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 10)
 BEST_EFFORT = QosSpec(Reliability.BEST_EFFORT, Durability.VOLATILE, 5)
+#: ``/tf``: tf2's dynamic broadcaster QoS (reliable, volatile, depth 100).
+TF_QOS = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 100)
 REPORTS = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 50)
 CONFIRMED = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 50)
 #: Subscriptions to sensor streams (gradient, beacons, odom, pose). Best effort accepts
@@ -80,6 +82,9 @@ SOURCES_REPORTED = TopicSpec("/sources/reported", "msl_interfaces/msg/SourceRepo
 SOURCES_CONFIRMED = TopicSpec("/sources/confirmed", "msl_interfaces/msg/SourceReport", CONFIRMED)
 SOURCES_REJECTED = TopicSpec("/sources/rejected", "msl_interfaces/msg/SourceReport", CONFIRMED)
 MISSION_STATUS = TopicSpec("/mission/status", "msl_interfaces/msg/MissionStatus", LATCHED)
+#: ``map → <robot>/odom`` (localization node; the simulator in perfect-localization mode)
+#: and ``<robot>/odom → <robot>/base_link`` (simulator, like a base driver).
+TF = TopicSpec("/tf", "tf2_msgs/msg/TFMessage", TF_QOS)
 SIM_MARKERS = TopicSpec("/sim/markers", "visualization_msgs/msg/MarkerArray", LATCHED)
 
 # Per-robot topics (relative names inside /<robot>/)

@@ -11,7 +11,7 @@ import array
 import math
 
 import numpy as np
-from geometry_msgs.msg import Pose, Quaternion
+from geometry_msgs.msg import Pose, Quaternion, TransformStamped
 from nav_msgs.msg import OccupancyGrid
 
 from msl_runtime.contract import MAP_FRAME
@@ -44,6 +44,30 @@ def set_pose(pose: Pose, x: float, y: float, yaw: float) -> None:
 def pose_xyyaw(pose: Pose) -> tuple[float, float, float]:
     """(x, y, yaw) of a ``geometry_msgs/Pose``."""
     return pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation)
+
+
+def set_transform(ts: TransformStamped, x: float, y: float, yaw: float) -> None:
+    """Fill ``ts.transform`` in place with a planar transform (m, m, rad; z = 0)."""
+    t = ts.transform
+    t.translation.x = float(x)
+    t.translation.y = float(y)
+    t.translation.z = 0.0
+    t.rotation.x = t.rotation.y = 0.0
+    t.rotation.z = math.sin(0.5 * float(yaw))
+    t.rotation.w = math.cos(0.5 * float(yaw))
+
+
+def transform_msg(parent: str, child: str, xyyaw: object, stamp: object = None
+                  ) -> TransformStamped:
+    """A ``TransformStamped`` parent → child of a planar pose (x, y, yaw) (m, m, rad)."""
+    ts = TransformStamped()
+    ts.header.frame_id = parent
+    ts.child_frame_id = child
+    if stamp is not None:
+        ts.header.stamp = stamp
+    x, y, yaw = (float(v) for v in xyyaw)
+    set_transform(ts, x, y, yaw)
+    return ts
 
 
 def grid_to_msg(gm: GridMap, values: np.ndarray | None = None) -> OccupancyGrid:

@@ -91,6 +91,84 @@ def fast_publisher(node: object, msg_type: type, topic: str, spec: QosSpec) -> o
         event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
 
+class SequenceGaps:
+    """Counts messages lost on one subscription from the publisher's sequence numbers.
+
+    DDS numbers every sample a writer sends (``publication_sequence_number``
+    in rclpy's ``MessageInfo``). A jump from n to n + k means k - 1 samples of
+    that writer never reached the callback: the subscription's KEEP_LAST
+    queue overflowed (a burst longer than its depth) or the transport dropped
+    them (best effort). A number that goes back (another writer, a restarted
+    publisher) starts a new baseline and counts nothing.
+    """
+
+    def __init__(self) -> None:
+        self.last: int | None = None
+        self.lost = 0
+
+    def add(self, seq: int) -> int:
+        """Record sequence number ``seq``; returns how many were skipped before it."""
+        last, self.last = self.last, seq
+        if last is None or seq <= last or seq <= 0:
+            return 0
+        gap = seq - last - 1
+        self.lost += gap
+        return gap
+
+
+def monitored_subscription(node: object, msg_type: type, topic: str, spec: QosSpec,
+                           callback: Callable[[object], None], throttle: Throttle,
+                           lost_event: bool = True) -> object:
+    """A subscription that warns (throttled) when messages are lost.
+
+    Two detectors: the rmw's ``message_lost`` QoS event where the middleware
+    reports it, and gaps in the publisher's sequence numbers
+    (:class:`SequenceGaps`), which also catch a KEEP_LAST queue that
+    overflowed in a burst (a bag replayed too fast, a stalled executor).
+    Gaps are only counted while the topic has one publisher (the numbers
+    belong to one writer). ``callback(msg)`` is called as usual. ``lost_event``
+    False skips the QoS event (each event handler costs the executor a little on
+    every wait; the simulator's many subscriptions rely on the gaps alone).
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
+
+    gaps = SequenceGaps()
+    logger = node.get_logger()
+    key = f"lost:{topic}"
+
+    def warn(n: int, why: str) -> None:
+        if throttle(key):
+            more = throttle.suppressed.pop(key, 0)
+            logger.warning(
+                f"{topic}: {n} message(s) lost ({why}; {gaps.lost} lost so far"
+                + (f", {more} warnings suppressed" if more else "")
+                + f"): subscription depth {spec.depth}, {spec.reliability.value}")
+
+    def on_message(msg: object, info: dict) -> None:
+        seq = int(info.get("publication_sequence_number") or 0)
+        if seq:
+            gap = gaps.add(seq)
+            if gap and sub.get_publisher_count() == 1:
+                warn(gap, "gap in the publisher's sequence numbers")
+            elif gap:  # several writers: their numbers are not one sequence
+                gaps.lost -= gap
+        callback(msg)
+
+    def on_lost(event: object) -> None:
+        n = int(getattr(event, "total_count_change", 0))
+        if n > 0:
+            warn(n, "reported by the middleware")
+
+    try:
+        sub = node.create_subscription(
+            msg_type, topic, on_message, qos(spec),
+            event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost if lost_event
+                                                       else None))
+    except UnsupportedEventTypeError:  # rmw without the message_lost event: gaps only
+        sub = node.create_subscription(msg_type, topic, on_message, qos(spec))
+    return sub
+
+
 def wait_until_ready(executor: object, not_ready: Callable[[], list[str]], timeout_s: float,
                      ok: Callable[[], bool] = lambda: True, settle_s: float = 0.3) -> list[str]:
     """Spin ``executor`` until ``not_ready()`` is empty, ``ok()`` is False or ``timeout_s``
@@ -111,41 +189,69 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
               config_errors: tuple[type[BaseException], ...] = (),
               schema: tuple[type, str] | None = None,
               run: Callable[[object, object], None] | None = None,
-              on_interrupt: Callable[[object], None] | None = None) -> int:
-    """The body of every node's ``main``: validate, init, spin, clean shutdown.
+              on_interrupt: Callable[[object], None] | None = None,
+              description: str | None = None) -> int:
+    """The body of every node's ``main``: help, validate, init, spin, clean shutdown.
 
-    ``schema`` = (config dataclass, node name): every ``--params-file`` is
-    validated against it before rclpy starts. Invalid parameters or input
-    files (:class:`~msl_runtime.errors.ConfigError`, plus ``config_errors``) print
-    ``prog: field: message`` and return exit code 2; SIGINT and SIGTERM end
-    the spin normally (exit code 0) so that ``destroy_node`` runs.
+    ``schema`` = (config dataclass, node name): ``-h`` / ``--help`` prints the
+    node's parameters with types, defaults and units and returns 0 without
+    starting rclpy (``description`` defaults to the node module's docstring);
+    every ``--params-file`` is validated against it before rclpy starts, and
+    ``-p`` overrides when the node declares its parameters
+    (:func:`msl_runtime.params.declare`). Invalid parameters or input files
+    (:class:`~msl_runtime.errors.ConfigError`, plus ``config_errors``) print
+    ``prog: field: message`` and return exit code 2.
 
-    Hooks: ``run(node, executor)`` replaces ``executor.spin()`` for nodes that
-    drive their own loop (the simulator's lockstep); ``on_interrupt(node)`` runs
-    on SIGINT/SIGTERM before the node is destroyed (e.g. to write a report).
+    SIGINT and SIGTERM end the node within about 0.1 s, idle or not (the spin
+    wakes up every 0.1 s; rclpy's own handlers, which would shut the context
+    down before ``on_interrupt`` can publish, are not installed): exit code 0,
+    ``destroy_node`` and rclpy's shutdown run, then the process exits at once
+    (``os._exit`` after flushing stdout, stderr and logging: the interpreter's
+    teardown of numpy / scipy modules alone took 0.5 s on a loaded machine). A
+    second signal during the shutdown is ignored.
+
+    Hooks: ``run(node, executor)`` replaces the spin loop for nodes that
+    drive their own loop (the simulator's lockstep; it must wake up at least
+    every 0.1 s); ``on_interrupt(node)`` runs on SIGINT/SIGTERM before the node
+    is destroyed (e.g. to write a report).
     """
     import signal
     import sys
 
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
     from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError
-    from msl_runtime.params import check_param_files
+    from msl_runtime.params import check_param_files, help_text, wants_help
 
-    def _term(_sig: int, _frame: object) -> None:
-        raise KeyboardInterrupt
-
+    argv = list(sys.argv if args is None else args)
     if schema is not None:
+        if wants_help(argv):
+            doc = description if description is not None else \
+                getattr(sys.modules.get(getattr(make_node, "__module__", "")), "__doc__", "")
+            try:
+                print(help_text(schema[0], prog, schema[1], (doc or "").split("\n\n")[0]))
+            except BrokenPipeError:  # piped into head & co.
+                sys.stderr.close()
+            return 0
         try:
-            check_param_files(list(sys.argv if args is None else args), *schema)
+            check_param_files(argv, *schema)
         except ConfigError as exc:
             print(f"{prog}: {exc}", file=sys.stderr)
             return EXIT_INVALID_INPUT
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, _term)
+
+    def _stop(_sig: int, _frame: object) -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise KeyboardInterrupt
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
     node = None
     code = 0
+    interrupted = False
     try:
         node = make_node()
         ex = SingleThreadedExecutor()
@@ -153,15 +259,36 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
         if run is not None:
             run(node, ex)
         else:
-            ex.spin()
+            while rclpy.ok(context=node.context):
+                ex.spin_once(timeout_sec=0.1)
     except (ConfigError, *config_errors) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         code = EXIT_INVALID_INPUT
     except (KeyboardInterrupt, ExternalShutdownException):
+        interrupted = True
         if node is not None and on_interrupt is not None:
             on_interrupt(node)
     finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    if interrupted:
+        _exit_now(code)
     return code
+
+
+def _exit_now(code: int) -> None:
+    """Flush stdio and logging, then end the process without the interpreter's teardown."""
+    import logging
+    import os
+    import sys
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    logging.shutdown()
+    os._exit(code)

@@ -33,3 +33,6 @@ localization:
     odom_wait: 0.05               # wall s a reading waits for the odometry of its tick
     seed: 0                       # robot i's filter uses Generator(SeedSequence([seed, i]))
     warn_period: 2.0              # s between repeated warnings of one kind
+    sensor_qos: best_effort       # odom / beacons subscriptions: best_effort (accepts both) | reliable
+    tf_broadcast: true            # publish map -> <robot>/odom on /tf (AMCL's convention)
+    transform_tolerance: 0.0      # s, future-date map -> odom by this much (AMCL)

@@ -11,7 +11,16 @@ For every robot in ``robots`` (one process serves them all):
   (PoseWithCovarianceStamped, frame ``map``) **stamped with the reading's
   stamp**, so the lockstep chain simulator → localization → controller works;
   every ``particles_every`` updates also ``/<robot>/particles`` (PoseArray,
-  at most ``particles_max`` poses).
+  at most ``particles_max`` poses), and on ``/tf`` the transform
+  ``map → <robot>/odom`` (AMCL's convention: the correction between the
+  estimate and the odometry of the reading's stamp, so ``map → odom →
+  base_link`` places the robot at the estimate; the odometry frame is the
+  ``frame_id`` of the robot's odometry messages).
+
+QoS. The sensor subscriptions (odom, beacons) are ``sensor_qos`` (best
+effort by default, which accepts reliable and best-effort publishers; depth
+100 absorbs bursts such as a bag replay); lost messages (a queue overflow or
+a transport drop) are reported in a throttled warning.
 
 Ordering. Odometry and beacon readings of one stamp arrive on two topics in
 either order (and in bursts from a bag replay): :class:`msl_localization.pairing.OdomPairer`
@@ -23,6 +32,9 @@ beacon model, a reading before the map, an initial pose in another frame) is
 dropped with a throttled warning; the node keeps running. It never reads
 ground truth. Parameters: :class:`LocalizationConfig` (defaults mirrored in
 ``config/localization.yaml``); invalid parameters stop it with exit code 2.
+
+Time. Poses and transforms carry the readings' stamps; ``use_sim_time`` (default
+false, as every ROS node) only affects the node's clock (log stamps).
 
 Run: ``localization-node --ros-args -p robots:="[agent_0, agent_1]" -p use_sim_time:=true``
 """
@@ -37,7 +49,7 @@ from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
+from tf2_msgs.msg import TFMessage
 
 from msl_interfaces.msg import BeaconRanges
 from msl_localization.errors import MeasurementError
@@ -56,8 +68,18 @@ from msl_localization.ros_convert import (
 from msl_runtime import contract as C
 from msl_runtime import params as P
 from msl_runtime.errors import MapError
-from msl_runtime.msgconv import grid_from_msg
-from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
+from msl_runtime.geometry import map_to_odom
+from msl_runtime.msgconv import grid_from_msg, transform_msg
+from msl_runtime.ros_common import (
+    Throttle,
+    fast_publisher,
+    from_time_msg,
+    monitored_subscription,
+    qos,
+    spin_node,
+    stamp_ns,
+    to_time_msg,
+)
 
 
 class _Robot:
@@ -72,17 +94,14 @@ class _Robot:
         self.odom_used: np.ndarray | None = None  # odometry pose at the last update
         self.t_used: float | None = None  # stamp (s) of the last update
         self.updates = 0
+        self.odom_frame = C.odom_frame(name)  # the odometry messages' frame_id once seen
 
 
 class LocalizationNode(Node):
     """See the module docstring."""
 
     def __init__(self) -> None:
-        super().__init__(
-            NODE_NAME,
-            parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)],
-            allow_undeclared_parameters=False,
-        )
+        super().__init__(NODE_NAME)
         P.declare(self, LocalizationConfig)
         self.cfg: LocalizationConfig = P.read(self, LocalizationConfig)
         self.filter_cfg = self.cfg.filter_config()
@@ -108,6 +127,9 @@ class LocalizationNode(Node):
         self.pub_particles: dict[str, object] = {}
         self._pose_msg: dict[str, PoseWithCovarianceStamped] = {}
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
+        self.pub_tf = fast_publisher(self, TFMessage, C.TF.name, C.TF.qos) \
+            if self.cfg.tf_broadcast else None
+        sensor = C.sensor_subscription(self.cfg.sensor_qos)
         for name in self.cfg.robots:
             self.pub_pose[name] = fast_publisher(
                 self, PoseWithCovarianceStamped, C.robot_topic(name, C.POSE), C.POSE.qos
@@ -119,11 +141,12 @@ class LocalizationNode(Node):
             m.header.frame_id = C.MAP_FRAME
             self._pose_msg[name] = m
             for topic, typ, cb in ((C.ODOM, Odometry, self._on_odom),
-                                   (C.BEACONS, BeaconRanges, self._on_beacons),
-                                   (C.INITIAL_POSE, PoseWithCovarianceStamped,
-                                    self._on_initialpose)):
-                self.create_subscription(typ, C.robot_topic(name, topic),
-                                         lambda msg, n=name, cb=cb: cb(n, msg), qos(topic.qos))
+                                   (C.BEACONS, BeaconRanges, self._on_beacons)):
+                monitored_subscription(self, typ, C.robot_topic(name, topic), sensor,
+                                       lambda msg, n=name, cb=cb: cb(n, msg), self.throttle)
+            self.create_subscription(
+                PoseWithCovarianceStamped, C.robot_topic(name, C.INITIAL_POSE),
+                lambda msg, n=name: self._on_initialpose(n, msg), qos(C.INITIAL_POSE.qos))
 
     # -------------------------------------------------------------- helpers
 
@@ -166,6 +189,7 @@ class LocalizationNode(Node):
         if robot.odom is None:
             robot.odom_used = pose
         robot.odom = pose
+        robot.odom_frame = msg.header.frame_id or robot.odom_frame
         for p in robot.pairer.add_odom(stamp_ns(msg.header.stamp), pose):
             self._process(robot, p)
 
@@ -242,6 +266,11 @@ class LocalizationNode(Node):
             pa = particles_msg(pf.particles, self.cfg.particles_max)
             pa.header.stamp = paired.stamp
             self.pub_particles[robot.name].publish(pa)
+        if self.pub_tf is not None and paired.odom is not None:
+            stamp = paired.stamp if not self.cfg.transform_tolerance else \
+                to_time_msg(t + self.cfg.transform_tolerance)
+            self.pub_tf.publish(TFMessage(transforms=[transform_msg(
+                C.MAP_FRAME, robot.odom_frame, map_to_odom(est.pose, paired.odom), stamp)]))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -7,7 +7,9 @@ from dataclasses import dataclass
 from msl_localization.errors import FilterConfigError
 from msl_localization.filters import VARIANTS, FilterConfig
 from msl_localization.models import MeasurementModel, MotionNoise
+from msl_runtime.contract import sensor_subscription
 from msl_runtime.errors import ParameterError
+from msl_runtime.params import param
 
 NODE_NAME = "localization"
 
@@ -16,37 +18,53 @@ NODE_NAME = "localization"
 class LocalizationConfig:
     """Parameters of the localization node (defaults mirrored in config/localization.yaml)."""
 
-    robots: tuple[str, ...] = ("agent_0", "agent_1", "mdp_agent")  # robots to localize
-    variant: str = "preprocessed_triple"  # standard | double | triple | preprocessed_triple | kld
-    n_particles: int = 1000  # budget (kld: maximum; preprocessed_triple: shared by 4 batches)
-    resampler: str = "multinomial"  # multinomial (roulette) | systematic | stratified | residual
-    roughening_k: float = 0.2  # Gordon et al. roughening constant K (0 = off)
-    zero_motion_updates: int = -1  # extra cycles on the first reading; -1 = variant default
+    robots: tuple[str, ...] = param(("agent_0", "agent_1", "mdp_agent"),
+                                    "robots to localize, one filter each")
+    variant: str = param("preprocessed_triple",
+                         "standard | double | triple | preprocessed_triple | kld")
+    n_particles: int = param(
+        1000, "particle budget (kld: maximum; preprocessed_triple: shared by 4 batches)")
+    resampler: str = param("multinomial", "multinomial (roulette) | systematic | stratified | "
+                                          "residual")
+    roughening_k: float = param(0.2, "Gordon et al. roughening constant K (0 = off)")
+    zero_motion_updates: int = param(
+        -1, "extra cycles on the first reading; -1 = the variant's default")
     # motion model (msl_localization.models.MotionNoise)
-    trans_frac: float = 0.1  # translation std per metre moved
-    rot_frac: float = 0.05  # rotation std per radian turned
-    rot_per_m: float = 0.05  # rotation std (rad) per metre moved
-    speed_std: float = 1.0  # m/s of unmodelled velocity (tide current), per-update diffusion
-    yaw_rate_std: float = 0.3  # rad/s of unmodelled yaw rate
+    trans_frac: float = param(0.1, "translation std per metre moved", "m/m")
+    rot_frac: float = param(0.05, "rotation std per radian turned", "rad/rad")
+    rot_per_m: float = param(0.05, "rotation std per metre moved", "rad/m")
+    speed_std: float = param(1.0, "unmodelled velocity (tide current), per-update diffusion",
+                             "m/s")
+    yaw_rate_std: float = param(0.3, "unmodelled yaw rate", "rad/s")
     # measurement model (msl_localization.models.MeasurementModel)
-    min_outlier_prob: float = 0.02  # floor on the reading's outlier probability
-    std_scale: float = 1.0  # multiplies the reading's std
-    min_std: float = 0.05  # m, floor on the std
-    outlier_range: float = 0.0  # m, uniform outlier width; 0 = the reading's max_range
+    min_outlier_prob: float = param(0.02, "floor on the reading's outlier probability")
+    std_scale: float = param(1.0, "multiplies the reading's std")
+    min_std: float = param(0.05, "floor on the reading's std", "m")
+    outlier_range: float = param(0.0, "uniform outlier width; 0 = the reading's max_range", "m")
     # kld (AMCL-style)
-    kld_epsilon: float = 0.05
-    kld_z: float = 0.99
-    kld_min_particles: int = 0  # 0 = max(50, n_particles // 10)
-    alpha_slow: float = -1.0  # Augmented MCL; -1 = variant default (kld 0.001, others off)
-    alpha_fast: float = -1.0  # -1 = variant default (kld 0.1)
+    kld_epsilon: float = param(0.05, "KLD sampling error bound")
+    kld_z: float = param(0.99, "KLD upper standard-normal quantile")
+    kld_min_particles: int = param(0, "0 = max(50, n_particles // 10)")
+    alpha_slow: float = param(-1.0, "Augmented MCL slow average rate; -1 = variant default "
+                                    "(kld 0.001, others off)")
+    alpha_fast: float = param(-1.0, "Augmented MCL fast average rate; -1 = variant default "
+                                    "(kld 0.1)")
     # node behaviour
-    initial_cov_xy: float = 0.25  # m², used when an initialpose has an all-zero covariance
-    initial_cov_yaw: float = 0.07  # rad²
-    particles_every: int = 1  # publish particles every k updates; 0 = never
-    particles_max: int = 200  # at most this many poses per PoseArray
-    odom_wait: float = 0.05  # wall s a reading waits for the odometry of its tick
-    seed: int = 0  # robot i's filter uses Generator(SeedSequence([seed, i]))
-    warn_period: float = 2.0  # s between repeated warnings of one kind
+    initial_cov_xy: float = param(0.25, "x/y variance for an initialpose with an all-zero "
+                                        "covariance", "m^2")
+    initial_cov_yaw: float = param(0.07, "yaw variance for such an initialpose", "rad^2")
+    particles_every: int = param(1, "publish /<robot>/particles every k updates; 0 = never")
+    particles_max: int = param(200, "at most this many poses per PoseArray")
+    odom_wait: float = param(0.05, "wall time a reading waits for the odometry of its stamp",
+                             "s")
+    seed: int = param(0, "robot i's filter uses Generator(SeedSequence([seed, i]))")
+    warn_period: float = param(2.0, "time between repeated warnings of one kind", "s")
+    sensor_qos: str = param(
+        "best_effort", "reliability of the odom / beacons subscriptions: best_effort "
+        "(accepts reliable and best-effort publishers) | reliable")
+    tf_broadcast: bool = param(True, "publish map -> <robot>/odom on /tf (AMCL's convention)")
+    transform_tolerance: float = param(
+        0.0, "future-date map -> odom by this much (AMCL's transform_tolerance)", "s")
 
     def filter_config(self) -> FilterConfig:
         """The core's :class:`FilterConfig` (raises ParameterError naming the parameter)."""
@@ -88,6 +106,12 @@ class LocalizationConfig:
                 raise ParameterError(name, "must be > 0")
         if self.odom_wait < 0:
             raise ParameterError("odom_wait", "must be >= 0")
+        if self.transform_tolerance < 0:
+            raise ParameterError("transform_tolerance", "must be >= 0")
+        try:
+            sensor_subscription(self.sensor_qos)
+        except ValueError as exc:
+            raise ParameterError("sensor_qos", str(exc)) from None
         if self.particles_every < 0 or self.particles_max < 0:
             raise ParameterError("particles_every", "particles_every and particles_max >= 0")
         self.filter_config()

@@ -5,7 +5,7 @@ msl_sim:
     scenario: default_mission     # shipped scenario name or path to a YAML file
     seed: -1                      # -1: the scenario's seed
     mode: lockstep                # lockstep | realtime
-    perfect_localization: false   # publish /<robot>/pose from ground truth
+    perfect_localization: false   # publish /<robot>/pose and map -> <robot>/odom from ground truth
     lockstep_timeout: -1.0        # wall s to wait for cmd_vel; -1: scenario mission.lockstep_timeout
     lost_after: -1                # silent ticks before a robot is lost; -1: scenario mission.lost_after
     start_timeout: 10.0           # wall s to wait for every robot's cmd_vel publisher
@@ -16,3 +16,5 @@ msl_sim:
     exit_on_finish: true          # shut down when the mission ends
     max_ticks: 0                  # 0 = no limit beyond mission.max_time
     status_every: 10              # publish /mission/status every N ticks
+    sensor_qos: best_effort       # cmd_vel / pose subscriptions: best_effort (accepts both) | reliable
+    publish_tf: true              # publish <robot>/odom -> <robot>/base_link on /tf

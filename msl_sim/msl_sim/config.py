@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from msl_runtime import contract
 from msl_runtime.errors import ParameterError
+from msl_runtime.params import param
 
 NODE_NAME = "msl_sim"
 
@@ -13,20 +15,28 @@ NODE_NAME = "msl_sim"
 class SimConfig:
     """Parameters of the simulator node (defaults mirrored in config/sim.yaml)."""
 
-    scenario: str = "default_mission"  # shipped scenario name or path to a YAML file
-    seed: int = -1  # -1: the scenario's seed
-    mode: str = "lockstep"  # lockstep | realtime
-    perfect_localization: bool = False  # publish /<robot>/pose from ground truth
-    lockstep_timeout: float = -1.0  # wall s; -1: the scenario's mission.lockstep_timeout
-    lost_after: int = -1  # ticks; -1: the scenario's mission.lost_after
-    start_timeout: float = 10.0  # wall s to wait for every robot's cmd_vel publisher
-    wait_subscribers: int = 0  # also wait until every per-robot topic has this many readers
-    realtime_factor: float = 1.0  # realtime mode: sim seconds per wall second
-    output_dir: str = ""  # where report.json goes; "" = ./msl_runs/<scenario>-<stamp>
-    write_report: bool = True
-    exit_on_finish: bool = True  # shut down after the mission ends
-    max_ticks: int = 0  # 0 = no limit beyond mission.max_time
-    status_every: int = 10  # publish /mission/status every N ticks
+    scenario: str = param("default_mission", "shipped scenario name or path to a YAML file")
+    seed: int = param(-1, "random seed; -1: the scenario's seed")
+    mode: str = param("lockstep", "lockstep | realtime")
+    perfect_localization: bool = param(
+        False, "publish /<robot>/pose and map -> <robot>/odom from ground truth")
+    lockstep_timeout: float = param(
+        -1.0, "wall time to wait for every cmd_vel of a tick; -1: the scenario's", "s")
+    lost_after: int = param(-1, "silent ticks before a robot is lost; -1: the scenario's")
+    start_timeout: float = param(10.0, "wall time to wait for every robot's cmd_vel publisher",
+                                 "s")
+    wait_subscribers: int = param(
+        0, "also wait until every per-robot topic and /clock has this many readers")
+    realtime_factor: float = param(1.0, "realtime mode: sim seconds per wall second")
+    output_dir: str = param("", "where report.json goes; '' = ./msl_runs/<scenario>-<stamp>")
+    write_report: bool = param(True, "write report.json (and mission.png) at the end")
+    exit_on_finish: bool = param(True, "shut down after the mission ends")
+    max_ticks: int = param(0, "end the mission after this many ticks; 0: mission.max_time only")
+    status_every: int = param(10, "publish /mission/status every N ticks")
+    sensor_qos: str = param(
+        "best_effort", "reliability of the cmd_vel / pose subscriptions: best_effort "
+        "(accepts reliable and best-effort publishers) | reliable")
+    publish_tf: bool = param(True, "publish <robot>/odom -> <robot>/base_link on /tf")
 
     def validate(self) -> None:
         """Raise ParameterError naming the first bad field."""
@@ -40,3 +50,7 @@ class SimConfig:
             raise ParameterError("status_every", "must be > 0")
         if self.max_ticks < 0:
             raise ParameterError("max_ticks", "must be >= 0")
+        try:
+            contract.sensor_subscription(self.sensor_qos)
+        except ValueError as exc:
+            raise ParameterError("sensor_qos", str(exc)) from None

@@ -16,11 +16,20 @@ import numpy as np
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rosgraph_msgs.msg import Clock
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from msl_interfaces.msg import BeaconRanges, GradientReading, MissionStatus
 from msl_runtime import contract as C
-from msl_runtime.msgconv import float32_array, float64_array, grid_to_msg, set_pose
+from msl_runtime.geometry import map_to_odom
+from msl_runtime.msgconv import (
+    float32_array,
+    float64_array,
+    grid_to_msg,
+    set_pose,
+    set_transform,
+    transform_msg,
+)
 from msl_runtime.ros_common import to_time_msg
 from msl_sim.batch import GradientBatch
 from msl_sim.referee import Referee
@@ -75,12 +84,22 @@ class RobotMessages:
 class SimMessages:
     """Every message the simulator publishes, built from the world and refilled per tick."""
 
-    def __init__(self, world: World, robots: Sequence[str]) -> None:
+    def __init__(self, world: World, robots: Sequence[str], map_to_odom_tf: bool = False
+                 ) -> None:
         self.world = world
         self.robots = list(robots)
         self.map: OccupancyGrid = grid_to_msg(world.grid_map)
         self.clock = Clock()
         self.per_robot = [RobotMessages(name, world) for name in self.robots]
+        #: /tf of a tick: every robot's odom -> base_link (as a base driver publishes it),
+        #: then with ``map_to_odom_tf`` (perfect localization) map -> odom from the truth.
+        zero = (0.0, 0.0, 0.0)
+        self.tf = TFMessage(transforms=[
+            transform_msg(C.odom_frame(n), C.base_frame(n), zero) for n in self.robots])
+        self.map_to_odom_tf = map_to_odom_tf
+        if map_to_odom_tf:
+            self.tf.transforms += [transform_msg(C.MAP_FRAME, C.odom_frame(n), zero)
+                                   for n in self.robots]
 
     def fill_tick(self, t_s: float, pose: np.ndarray, odom: np.ndarray,
                   executed: np.ndarray, grad: GradientBatch, beacons: np.ndarray) -> object:
@@ -115,7 +134,20 @@ class SimMessages:
             pw = m.pose
             pw.header.stamp = stamp
             set_planar(pw.pose.pose, pose[r])
+        self._fill_tf(stamp, pose, odom)
         return stamp
+
+    def _fill_tf(self, stamp: object, pose: np.ndarray, odom: np.ndarray) -> None:
+        n = len(self.robots)
+        tfs = self.tf.transforms
+        for r in range(n):
+            tfs[r].header.stamp = stamp
+            set_transform(tfs[r], *odom[r])
+        if self.map_to_odom_tf:
+            corr = map_to_odom(pose, odom)
+            for r in range(n):
+                tfs[n + r].header.stamp = stamp
+                set_transform(tfs[n + r], *corr[r])
 
     def markers(self, t_s: float, confirmed: np.ndarray, tide_speed: float) -> MarkerArray:
         """Sources (red; green once confirmed), beacons and the current arrow."""

@@ -21,6 +21,7 @@ from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from msl_interfaces.msg import BeaconRanges, GradientReading, MissionStatus, SourceReport
@@ -30,6 +31,7 @@ from msl_runtime.ros_common import (
     Throttle,
     fast_publisher,
     from_time_msg,
+    monitored_subscription,
     qos,
     spin_node,
     stamp_ns,
@@ -79,7 +81,7 @@ class SimNode(Node):
                                m.max_time)
         self.reports: StampedEvents[SourceReport] = StampedEvents(C.REPORT_LAG_S)
         self.decisions: StampedEvents[SourceReport] = StampedEvents(C.CONFIRM_LAG_S)
-        self.msgs = SimMessages(self.world, self.robots)
+        self.msgs = SimMessages(self.world, self.robots, self.cfg.perfect_localization)
         self.tick = 0
         self.state = MissionStatus.STATE_WAITING
         self.truth_by_stamp: dict[int, np.ndarray] = {}
@@ -89,7 +91,6 @@ class SimNode(Node):
         self.executed = np.zeros((len(self.robots), 2))  # executed (v, w) of the last tick
 
     def _create_publishers(self) -> None:
-        self.pub_clock = fast_publisher(self, Clock, C.CLOCK.name, C.CLOCK.qos)
         self.pub_map = self.create_publisher(type(self.msgs.map), C.MAP.name, qos(C.MAP.qos))
         self.pub_status = self.create_publisher(MissionStatus, C.MISSION_STATUS.name,
                                                 qos(C.MISSION_STATUS.qos))
@@ -99,17 +100,25 @@ class SimNode(Node):
                  ("gradient", GradientReading, C.GRADIENT), ("truth", Odometry, C.GROUND_TRUTH)]
         if self.cfg.perfect_localization:
             kinds.append(("pose", PoseWithCovarianceStamped, C.POSE))
-        self.pubs = [{key: fast_publisher(self, typ, C.robot_topic(name, spec), spec.qos)
-                      for key, typ, spec in kinds} for name in self.robots]
+        # (publisher, reused message refilled by fill_tick) of every tick: /clock, readings, /tf
+        self.tick_pubs = [(fast_publisher(self, Clock, C.CLOCK.name, C.CLOCK.qos), self.msgs.clock)]
+        for name, m in zip(self.robots, self.msgs.per_robot, strict=True):
+            self.tick_pubs += [(fast_publisher(self, typ, C.robot_topic(name, spec), spec.qos),
+                                getattr(m, key)) for key, typ, spec in kinds]
+        if self.cfg.publish_tf:
+            self.tick_pubs.append((fast_publisher(self, TFMessage, C.TF.name, C.TF.qos),
+                                   self.msgs.tf))
 
     def _create_subscriptions(self) -> None:
+        subs = [(TwistStamped, C.CMD_VEL, self._on_cmd)]
+        if not self.cfg.perfect_localization:
+            subs.append((PoseWithCovarianceStamped, C.POSE, self._on_pose))
         for r, name in enumerate(self.robots):
-            if not self.cfg.perfect_localization:
-                self.create_subscription(
-                    PoseWithCovarianceStamped, C.robot_topic(name, C.POSE),
-                    lambda msg, r=r: self._on_pose(r, msg), qos(C.POSE.qos))
-            self.create_subscription(TwistStamped, C.robot_topic(name, C.CMD_VEL),
-                                     lambda msg, r=r: self._on_cmd(r, msg), qos(C.CMD_VEL.qos))
+            for typ, spec, cb in subs:  # lost commands and poses are reported (throttled)
+                monitored_subscription(self, typ, C.robot_topic(name, spec),
+                                       C.sensor_subscription(self.cfg.sensor_qos),
+                                       lambda msg, r=r, cb=cb: cb(r, msg), self.throttle,
+                                       lost_event=False)
         for spec, events in ((C.SOURCES_REPORTED, self.reports),
                              (C.SOURCES_CONFIRMED, self.decisions),
                              (C.SOURCES_REJECTED, self.decisions)):
@@ -129,19 +138,15 @@ class SimNode(Node):
     def _publish_readings(self) -> None:
         """Open the tick; publish /clock and every robot's readings stamped t_k."""
         sim = self.sim
-        grad = sim.sense_gradient()
-        beac = sim.sense_beacons()
         stamp = self.msgs.fill_tick(self.tick * self.dt, sim.pose[0], sim.odom[0],
-                                    self.executed, grad, beac)
+                                    self.executed, sim.sense_gradient(), sim.sense_beacons())
         t_ns = stamp_ns(stamp)
         self.gate.open(t_ns)
         self.truth_by_stamp[t_ns] = sim.pose[0].copy()
         if len(self.truth_by_stamp) > 60:  # keep the last 60 ticks (dicts keep insertion order)
             del self.truth_by_stamp[next(iter(self.truth_by_stamp))]
-        self.pub_clock.publish(self.msgs.clock)
-        for p, m in zip(self.pubs, self.msgs.per_robot, strict=True):
-            for key, pub in p.items():
-                pub.publish(getattr(m, key))
+        for pub, msg in self.tick_pubs:
+            pub.publish(msg)
 
     # ------------------------------------------------------------ callbacks
     def _on_cmd(self, r: int, msg: TwistStamped) -> None:
@@ -216,12 +221,11 @@ class SimNode(Node):
         self.state = MissionStatus.STATE_FINISHED
         self._publish_status()
         wall = time.monotonic() - self.wall_start
-        lost = [n for n, is_lost in zip(self.robots, self.gate.lost, strict=True) if is_lost]
-        rep = self.referee.report(self.scn.name, self.seed, wall, extra={
+        lost = [n for n, gone in zip(self.robots, self.gate.lost, strict=True) if gone]
+        self.report = rep = self.referee.report(self.scn.name, self.seed, wall, extra={
             "mode": self.cfg.mode, "perfect_localization": self.cfg.perfect_localization,
             "robots": self.robots, "lost_robots": lost,
             "late_messages": self.reports.late + self.decisions.late})
-        self.report = rep
         if self.cfg.write_report:
             out = Path(self.cfg.output_dir) if self.cfg.output_dir else (
                 Path("msl_runs") / f"{self.scn.name}-{time.strftime('%Y%m%d-%H%M%S')}")
@@ -235,8 +239,7 @@ class SimNode(Node):
         waiting = [n for n in self.robots
                    if self.count_publishers(C.robot_topic(n, C.CMD_VEL)) == 0]
         if self.cfg.wait_subscribers > 0:
-            pubs = [self.pub_clock, *(pub for p in self.pubs for pub in p.values())]
-            waiting += [pub.topic_name for pub in pubs
+            waiting += [pub.topic_name for pub, _ in self.tick_pubs
                         if pub.get_subscription_count() < self.cfg.wait_subscribers]
             # commands come from other processes: count readers besides ourselves
             waiting += [t for t in (C.robot_topic(n, C.CMD_VEL) for n in self.robots)
@@ -260,7 +263,7 @@ class SimNode(Node):
                     remaining = deadline - time.monotonic()
                     if remaining <= 0:
                         break
-                    ex.spin_once(timeout_sec=remaining)
+                    ex.spin_once(timeout_sec=min(remaining, 0.1))  # SIGTERM within 0.1 s
                 self._advance()
         else:
             period = self.dt / self.cfg.realtime_factor
@@ -269,14 +272,14 @@ class SimNode(Node):
             while rclpy.ok(context=self.context) and not self.finished:
                 remaining = next_t - time.monotonic()
                 if remaining > 0:
-                    ex.spin_once(timeout_sec=remaining)
+                    ex.spin_once(timeout_sec=min(remaining, 0.1))
                     continue
                 next_t += period
                 self._advance()
                 if not self.finished:
                     self._publish_readings()
         while not self.cfg.exit_on_finish and rclpy.ok(context=self.context):
-            ex.spin_once(timeout_sec=0.5)
+            ex.spin_once(timeout_sec=0.1)
 
     def finish_early(self) -> None:
         """On SIGINT/SIGTERM: write the report of the mission so far."""
