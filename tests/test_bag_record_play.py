@@ -90,7 +90,7 @@ def test_replay_has_the_recorded_topics_types_and_counts_and_keeps_map_latched(
         launch, ros, tmp_path):
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
-    from msl_sim.bag.recorder_node import import_message_type
+    from msl_sim.bag.ros_shell import import_message_type
 
     bag = tmp_path / "bag"
     pub = publish(launch, "--wait-subscribers", "1", "--count", "150", "--rate", "100",

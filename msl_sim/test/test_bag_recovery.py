@@ -208,7 +208,7 @@ def test_info_of_an_unfinished_bag_says_how_to_recover_it(tmp_path, capsys):
     w.close()
 
 
-@pytest.mark.parametrize("argv", [["play", "x", "--rate", "0"], ["record", "--max-duration", "-1"]])
+@pytest.mark.parametrize("argv", [["play", "x", "--rate", "0"], ["record", "--stop-after", "-1"]])
 def test_invalid_options_exit_with_code_2(argv, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert cli.main(argv) == 2

@@ -2,8 +2,11 @@
 
 ::
 
-    msl-bag record [TOPIC ...] [-a] [-e REGEX] [-x REGEX] [-o DIR] [--use-sim-time] ...
-    msl-bag play BAG [--rate R] [--loop] [--topics T ...] [--start-offset S] [--clock [HZ]]
+    msl-bag record [TOPIC ...] [-a] [-e REGEX] [-x REGEX] [-o DIR] [--use-sim-time]
+                   [-d SPLIT_S] [-b SPLIT_BYTES] [--stop-after S] [--resume] ...
+    msl-bag play BAG [--rate R] [--loop] [--topics T ...] [-e REGEX] [-x REGEX]
+                 [--remap OLD:=NEW ...] [--message-order sent|received]
+                 [--start-offset S] [--clock [HZ]] ...
     msl-bag info BAG [--json]
     msl-bag reindex BAG
 
@@ -23,8 +26,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from msl_sim.bag.errors import BagError
+from msl_sim.bag.mcapfile import COMPRESSIONS
+from msl_sim.bag.options import MESSAGE_ORDERS, PlayOptions, RecordOptions
 from msl_sim.bag.qos_yaml import summarize
-from msl_sim.bag.writer import COMPRESSIONS, DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S
+from msl_sim.bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_COMPRESSION, DEFAULT_FLUSH_PERIOD_S
 from msl_sim.errors import EXIT_INVALID_INPUT
 
 
@@ -75,10 +80,23 @@ def parser() -> argparse.ArgumentParser:
                    help="bag directory (default: ./rosbag2_<date>-<time>)")
     r.add_argument("--use-sim-time", action="store_true",
                    help="log time from /clock (sim time) instead of the system clock")
-    r.add_argument("-d", "--max-duration", type=float, dest="max_duration_s",
-                   help="stop after this many wall seconds")
-    r.add_argument("--compression", choices=sorted(COMPRESSIONS), default="none",
-                   help="MCAP chunk compression (default: none, like rosbag2)")
+    r.add_argument("-d", "--max-bag-duration", type=float, default=0.0,
+                   dest="max_bag_duration_s", metavar="SECONDS",
+                   help="split: start a new file after this many seconds of log time "
+                        "(as ros2 bag record -d; default 0 = one file)")
+    r.add_argument("-b", "--max-bag-size", type=int, default=0, metavar="BYTES",
+                   help="split: start a new file at this size in bytes (default 0 = never)")
+    r.add_argument("--stop-after", type=float, dest="stop_after_s", metavar="SECONDS",
+                   help="stop recording after this many wall seconds")
+    r.add_argument("--resume", action="store_true",
+                   help="continue the bag in --output in its next file (a restarted "
+                        "recorder): unfinished files are recovered first")
+    r.add_argument("--particles-every", type=int, default=10, metavar="N",
+                   help="keep one /<robot>/particles message in N (default 10; 1 keeps all, "
+                        "0 drops them)")
+    r.add_argument("--compression", choices=sorted(COMPRESSIONS), default=DEFAULT_COMPRESSION,
+                   help=f"MCAP chunk compression (default: {DEFAULT_COMPRESSION}, like "
+                        "rosbag2's zstd_fast preset; none for speed)")
     r.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE,
                    help=f"max chunk size in bytes (default {DEFAULT_CHUNK_SIZE})")
     r.add_argument("--flush-period", type=float, default=DEFAULT_FLUSH_PERIOD_S,
@@ -96,11 +114,30 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument("-r", "--rate", type=float, default=1.0, help="playback speed factor")
     pl.add_argument("-l", "--loop", action="store_true", help="replay forever")
     pl.add_argument("--topics", nargs="+", help="replay only these topics")
+    pl.add_argument("-e", "--regex", help="replay the topics whose name contains a match "
+                                          "(with --topics: those too)")
+    pl.add_argument("-x", "--exclude-regex", "--exclude", dest="exclude_regex",
+                    metavar="REGEX", help="do not replay topics whose name contains a match")
+    pl.add_argument("--exclude-topics", nargs="+", default=[], metavar="TOPIC",
+                    help="do not replay these topics")
+    pl.add_argument("-m", "--remap", nargs="+", default=[], metavar="OLD:=NEW",
+                    help="publish topic OLD as NEW")
+    pl.add_argument("--message-order", choices=MESSAGE_ORDERS, default="sent",
+                    help="order and pace messages by publish time (sent, default: the "
+                         "publishers' timing, even if the recorder lagged) or log time "
+                         "(received)")
+    pl.add_argument("--reorder-window", type=float, default=10.0, dest="reorder_window_s",
+                    metavar="SECONDS",
+                    help="with --message-order sent: how far (publish-time seconds) a "
+                         "message may be displaced in the log-time order and still go out "
+                         "in order (default 10)")
     pl.add_argument("--start-offset", type=float, default=0.0, dest="start_offset_s",
                     help="skip the first seconds of the bag")
     pl.add_argument("--clock", type=float, nargs="?", const=100.0, default=None,
                     dest="clock_hz", metavar="HZ",
-                    help="publish /clock from bag time at HZ (default 100) and with messages")
+                    help="publish /clock from the playback time base (publish or log time, "
+                         "see --message-order) at HZ (default 100) and with messages; never "
+                         "back in time")
     pl.add_argument("--delay", type=float, default=0.0, dest="delay_s",
                     help="wait this many seconds before playing")
     pl.add_argument("--wait-for-subscribers", type=float, nargs="?", const=10.0, default=0.0,
@@ -203,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         ros_args = ["msl-bag", *ros]
         if args.command == "record":
-            from msl_sim.bag.recorder_node import RecordOptions, run
+            from msl_sim.bag.recorder_node import run
 
             opts = RecordOptions(
                 output=args.output or Path(default_bag_name()),
@@ -213,7 +250,11 @@ def main(argv: list[str] | None = None) -> int:
                 all_topics=args.all_topics,
                 include_hidden=args.include_hidden,
                 use_sim_time=args.use_sim_time,
-                max_duration_s=args.max_duration_s,
+                stop_after_s=args.stop_after_s,
+                max_bag_duration_s=args.max_bag_duration_s,
+                max_bag_size=args.max_bag_size,
+                resume=args.resume,
+                particles_every=args.particles_every,
                 compression=args.compression,
                 chunk_size=args.chunk_size,
                 flush_period_s=args.flush_period_s,
@@ -224,13 +265,19 @@ def main(argv: list[str] | None = None) -> int:
             opts.validate()
             return run(opts, ros_args)
         if args.command == "play":
-            from msl_sim.bag.player_node import PlayOptions, run
+            from msl_sim.bag.player_node import run
 
             popts = PlayOptions(
                 bag=args.bag,
                 rate=args.rate,
                 loop=args.loop,
                 topics=args.topics,
+                regex=args.regex,
+                exclude_regex=args.exclude_regex,
+                exclude_topics=args.exclude_topics,
+                remap=args.remap,
+                message_order=args.message_order,
+                reorder_window_s=args.reorder_window_s,
                 start_offset_s=args.start_offset_s,
                 clock_hz=args.clock_hz,
                 delay_s=args.delay_s,

@@ -252,3 +252,41 @@ def build_metadata(
         compression_mode="",
         custom_data={"msl_chunk_compression": compression} if compression else None,
     )
+
+
+def merge_metadata(parts: Sequence[BagMetadata], compression: str = "") -> BagMetadata:
+    """The metadata of a bag of several files from each file's own metadata.
+
+    Topics are merged by name (counts summed; the offered QoS profiles of the
+    first file that has the topic, plus any other distinct profiles), files
+    concatenated in order, the time range spans them all.
+    """
+    topics: dict[str, TopicInfo] = {}
+    files: list[FileInfo] = []
+    start: int | None = None
+    end: int | None = None
+    for meta in parts:
+        files += meta.files
+        for t in meta.topics:
+            have = topics.get(t.name)
+            if have is None:
+                topics[t.name] = TopicInfo(t.name, t.type, list(t.offered_qos_profiles),
+                                           t.serialization_format, t.type_description_hash,
+                                           t.message_count)
+                continue
+            have.message_count += t.message_count
+            have.offered_qos_profiles += [p for p in t.offered_qos_profiles
+                                          if p not in have.offered_qos_profiles]
+        if meta.message_count:
+            start = meta.starting_time_ns if start is None else min(start, meta.starting_time_ns)
+            e = meta.end_time_ns
+            end = e if end is None else max(end, e)
+    count = sum(t.message_count for t in topics.values())
+    return BagMetadata(
+        topics=list(topics.values()),
+        files=files,
+        starting_time_ns=start or 0,
+        duration_ns=max(0, (end or 0) - (start or 0)),
+        message_count=count,
+        custom_data={"msl_chunk_compression": compression} if compression else None,
+    )

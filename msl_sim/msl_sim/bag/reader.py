@@ -1,82 +1,65 @@
 """Reading bags: messages, summary for ``info``, and recovery of truncated files (no rclpy).
 
-:class:`BagReader` opens a bag directory (``metadata.yaml`` + MCAP file), a
-directory with only an MCAP file, or an MCAP file. A finished file is read
-through its index (messages in log-time order). A file without summary --
-its recorder was killed -- is read record by record up to the last complete
-and intact record (messages in file order, which is receive order).
+:class:`BagReader` opens a bag directory (``metadata.yaml`` + MCAP files), a
+directory with only MCAP files, or one MCAP file. A bag may have several
+files (split by ``msl-bag record -d/-b``, or continued by a restarted
+recorder with ``--resume``): topics are merged by name, counts summed, and
+messages of all files come in one log-time order. A finished file is read
+through its index; a file without summary -- its recorder was killed -- is
+read record by record up to the last complete and intact record
+(:mod:`msl_sim.bag.mcapfile`).
 
-:func:`reindex` recovers such a file like ``ros2 bag reindex`` (and
-``mcap recover``): it copies every intact record into a new, finished MCAP
-(schemas, channels with their QoS metadata, messages, chunk and message
-indexes, summary) that replaces the old one, and rewrites ``metadata.yaml``.
+:func:`reindex` recovers a bag like ``ros2 bag reindex`` (and ``mcap
+recover``): every file is rewritten from its intact records into a finished
+MCAP (schemas, channels with their QoS metadata, messages, chunk and message
+indexes, summary) that replaces it, and ``metadata.yaml`` is rebuilt.
 """
 
 from __future__ import annotations
 
-import io
-import os
-import struct
+import heapq
+import re
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
-
-from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
-from mcap.opcode import Opcode
-from mcap.reader import SeekingReader
-from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
-from mcap.stream_reader import MAGIC_SIZE, breakup_chunk
-from mcap.writer import Writer
 
 from msl_sim.bag.errors import BagError
+from msl_sim.bag.mcapfile import (  # noqa: F401  (re-exported: the bag reading API)
+    MCAP_MAGIC,
+    BagMessage,
+    McapFile,
+    ScanResult,
+    iter_records,
+    recover_file,
+    scan,
+)
 from msl_sim.bag.metadata import (
     METADATA_FILE,
     BagMetadata,
     TopicInfo,
-    build_metadata,
+    merge_metadata,
     parse_metadata,
     read_metadata,
-    serialized_metadata,
     write_metadata,
 )
-from msl_sim.bag.qos_yaml import load_profiles
 from msl_sim.bag.schema import MessageDefinition
-from msl_sim.bag.writer import COMPRESSIONS, LIBRARY, PROFILE
 
-MCAP_MAGIC = b"\x89MCAP0\r\n"
-_HEAD = struct.Struct("<BQ")
+_INDEX = re.compile(r"_(\d+)\.mcap$")
 
 
-class BagMessage(NamedTuple):
-    """One recorded message."""
-
-    topic: str
-    log_time_ns: int  # receive time
-    publish_time_ns: int
-    data: bytes  # CDR
-    sequence: int
-    channel_id: int
-
-
-@dataclass
-class ScanResult:
-    """What a record-by-record scan of an MCAP file found."""
-
-    schemas: dict[int, Schema] = field(default_factory=dict)
-    channels: dict[int, Channel] = field(default_factory=dict)
-    counts: dict[int, int] = field(default_factory=dict)
-    start_ns: int | None = None
-    end_ns: int | None = None
-    complete: bool = False  # footer reached
-    valid_bytes: int = 0  # offset after the last intact record
-    file_size: int = 0
-    error: str = ""  # why the scan stopped early ("" if complete)
+def file_index(path: Path) -> int:
+    """The split index of ``<name>_<k>.mcap`` (k), -1 if the name has none."""
+    m = _INDEX.search(Path(path).name)
+    return int(m.group(1)) if m else -1
 
 
 def find_bag_files(path: Path) -> tuple[Path, list[Path], BagMetadata | None]:
-    """``(bag_dir, mcap_files, metadata or None)`` for a bag directory or an MCAP file."""
+    """``(bag_dir, mcap_files, metadata or None)`` for a bag directory or an MCAP file.
+
+    The files are those ``metadata.yaml`` lists plus any other ``*.mcap`` in the
+    directory (a restarted recorder's file not yet in the metadata), in split
+    index order (``bag_2.mcap`` before ``bag_10.mcap``).
+    """
     path = Path(path)
     if path.is_file():
         if path.suffix != ".mcap":
@@ -90,114 +73,14 @@ def find_bag_files(path: Path) -> tuple[Path, list[Path], BagMetadata | None]:
             meta = read_metadata(path)
         except BagError:
             meta = None  # a broken metadata.yaml does not stop us reading the data
-    files: list[Path] = []
-    if meta is not None:
-        if meta.storage_identifier and meta.storage_identifier != "mcap":
-            raise BagError(f"{path}: storage {meta.storage_identifier!r} is not supported "
-                           "(only mcap)")
-        files = [path / p for p in meta.relative_file_paths if (path / p).exists()]
-    if not files:
-        files = sorted(path.glob("*.mcap"))
+    if meta is not None and meta.storage_identifier and meta.storage_identifier != "mcap":
+        raise BagError(f"{path}: storage {meta.storage_identifier!r} is not supported "
+                       "(only mcap)")
+    listed = [path / p for p in meta.relative_file_paths] if meta is not None else []
+    files = {p for p in listed if p.exists()} | set(path.glob("*.mcap"))
     if not files:
         raise BagError(f"{path}: no .mcap file in the bag directory")
-    return path, files, meta
-
-
-def _parse_record(opcode: int, body: bytes) -> list[object]:
-    stream = ReadDataStream(io.BytesIO(body))
-    if opcode == Opcode.CHUNK:
-        return list(breakup_chunk(Chunk.read(stream), validate_crc=True))
-    if opcode == Opcode.MESSAGE:
-        return [Message.read(stream, len(body))]
-    if opcode == Opcode.SCHEMA:
-        return [Schema.read(stream)]
-    if opcode == Opcode.CHANNEL:
-        return [Channel.read(stream)]
-    if opcode == Opcode.METADATA:
-        return [Metadata.read(stream)]
-    if opcode == Opcode.FOOTER:
-        return [Footer.read(stream)]
-    return []  # header, indexes, statistics, attachments ...: not needed to rebuild
-
-
-def iter_records(path: Path, result: ScanResult | None = None) -> Iterator[object]:
-    """Schemas, channels, messages and metadata records of an MCAP file, in file order.
-
-    Chunks are opened (their CRC checked). Reading stops quietly at the end
-    of the data section, at the first truncated or corrupt record; ``result``
-    (if given) tells where and why, and collects schemas, channels, counts
-    and the log-time range.
-    """
-    res = result if result is not None else ScanResult()
-    path = Path(path)
-    res.file_size = size = path.stat().st_size
-    with open(path, "rb") as f:
-        if f.read(MAGIC_SIZE) != MCAP_MAGIC:
-            raise BagError(f"{path}: not an MCAP file (bad magic)")
-        pos = MAGIC_SIZE
-        res.valid_bytes = pos
-        while True:
-            if pos + _HEAD.size > size:
-                res.error = "truncated (no summary): the recorder did not finish the file"
-                return
-            f.seek(pos)
-            opcode, length = _HEAD.unpack(f.read(_HEAD.size))
-            if pos + _HEAD.size + length > size:
-                res.error = f"truncated record at byte {pos}"
-                return
-            if opcode == Opcode.DATA_END:
-                res.complete = True
-                res.valid_bytes = pos + _HEAD.size + length
-                return
-            body = f.read(length)
-            try:
-                records = _parse_record(opcode, body)
-            except (McapError, ValueError, struct.error, EOFError) as exc:
-                res.error = f"corrupt record at byte {pos}: {exc}"
-                return
-            except Exception as exc:  # e.g. EndOfFile inside a cut chunk, decompression errors
-                res.error = f"corrupt record at byte {pos}: {type(exc).__name__}: {exc}"
-                return
-            for rec in records:
-                if isinstance(rec, Schema):
-                    res.schemas[rec.id] = rec
-                elif isinstance(rec, Channel):
-                    res.channels[rec.id] = rec
-                elif isinstance(rec, Message):
-                    res.counts[rec.channel_id] = res.counts.get(rec.channel_id, 0) + 1
-                    t = rec.log_time
-                    res.start_ns = t if res.start_ns is None else min(res.start_ns, t)
-                    res.end_ns = t if res.end_ns is None else max(res.end_ns, t)
-                elif isinstance(rec, Footer):
-                    res.complete = True
-                yield rec
-            pos += _HEAD.size + length
-            res.valid_bytes = pos
-            if res.complete:
-                return
-
-
-def scan(path: Path) -> ScanResult:
-    """Scan a whole MCAP file record by record (see :func:`iter_records`)."""
-    res = ScanResult()
-    for _ in iter_records(path, res):
-        pass
-    return res
-
-
-def _topic_from_channel(ch: Channel, schema: Schema | None, count: int) -> TopicInfo:
-    try:
-        qos = load_profiles(ch.metadata.get("offered_qos_profiles", ""))
-    except BagError:
-        qos = []
-    return TopicInfo(
-        name=ch.topic,
-        type=schema.name if schema is not None else "",
-        offered_qos_profiles=qos,
-        serialization_format=ch.message_encoding,
-        type_description_hash=ch.metadata.get("topic_type_hash", ""),
-        message_count=count,
-    )
+    return path, sorted(files, key=lambda p: (file_index(p), p.name)), meta
 
 
 @dataclass
@@ -222,7 +105,7 @@ class BagSummary:
 
 
 class BagReader:
-    """Read access to one bag (see module docstring).
+    """Read access to one bag of one or more files (see module docstring).
 
     Args:
         path: bag directory or ``.mcap`` file.
@@ -231,43 +114,13 @@ class BagReader:
     def __init__(self, path: Path) -> None:
         self.bag_dir, self.files, self.metadata = find_bag_files(Path(path))
         self.path = self.files[0]
-        if len(self.files) > 1:
-            raise BagError(f"{self.bag_dir}: split bags ({len(self.files)} files) are not "
-                           "supported")
-        self._scan: ScanResult | None = None
-        self._summary = None
-        self.indexed = False
-        with open(self.path, "rb") as f:
-            try:
-                summary = SeekingReader(f).get_summary()
-            except Exception:  # no footer / corrupt summary: fall back to scanning
-                summary = None
-        if summary is not None and summary.statistics is not None:
-            self.indexed = True
-            self._summary = summary
-        else:
-            self._scan = scan(self.path)
-
-    # -------------------------------------------------------------- structure
-    def _schemas(self) -> dict[int, Schema]:
-        return self._summary.schemas if self._summary is not None else self._scan.schemas
-
-    def _channels(self) -> dict[int, Channel]:
-        return self._summary.channels if self._summary is not None else self._scan.channels
-
-    def _counts(self) -> dict[int, int]:
-        if self._summary is not None:
-            return dict(self._summary.statistics.channel_message_counts)
-        return dict(self._scan.counts)
+        self.parts = [McapFile(p) for p in self.files]
+        self.indexed = all(f.indexed for f in self.parts)
 
     @property
     def topics(self) -> list[TopicInfo]:
-        """Topics (channels) with type, offered QoS and message count, in channel order."""
-        schemas, counts = self._schemas(), self._counts()
-        return [
-            _topic_from_channel(ch, schemas.get(ch.schema_id), counts.get(cid, 0))
-            for cid, ch in sorted(self._channels().items())
-        ]
+        """Topics with type, offered QoS and message count (all files), first-seen order."""
+        return merge_metadata([f.metadata() for f in self.parts]).topics
 
     def topic(self, name: str) -> TopicInfo:
         """One topic by name."""
@@ -278,38 +131,34 @@ class BagReader:
 
     def definitions(self) -> dict[str, MessageDefinition]:
         """Message definition (schema) per type name."""
-        return {
-            s.name: MessageDefinition(s.name, s.encoding, s.data.decode("utf-8", "replace"))
-            for s in self._schemas().values()
-        }
+        out: dict[str, MessageDefinition] = {}
+        for f in self.parts:
+            for name, d in f.definitions().items():
+                out.setdefault(name, d)
+        return out
 
     @property
     def start_ns(self) -> int:
         """Log time of the first message (0 for an empty bag)."""
-        if self._summary is not None:
-            st = self._summary.statistics
-            return int(st.message_start_time) if st.message_count else 0
-        return self._scan.start_ns or 0
+        starts = [f.start_ns for f in self.parts if f.message_count]
+        return min(starts) if starts else 0
 
     @property
     def end_ns(self) -> int:
         """Log time of the last message (0 for an empty bag)."""
-        if self._summary is not None:
-            st = self._summary.statistics
-            return int(st.message_end_time) if st.message_count else 0
-        return self._scan.end_ns or 0
+        ends = [f.end_ns for f in self.parts if f.message_count]
+        return max(ends) if ends else 0
 
     @property
     def message_count(self) -> int:
-        """Number of messages."""
-        return sum(self._counts().values())
+        """Number of messages in all files."""
+        return sum(f.message_count for f in self.parts)
 
     def summary(self) -> BagSummary:
         """Summary for ``info``."""
-        note = ""
-        if not self.indexed:
-            note = (f"unfinished file ({self._scan.error or 'no summary'}); "
-                    f"run: msl-bag reindex {self.bag_dir}")
+        broken = [f"{f.path.name}: {f.note}" for f in self.parts if not f.indexed]
+        note = (f"unfinished file ({'; '.join(broken)}); run: msl-bag reindex {self.bag_dir}"
+                if broken else "")
         return BagSummary(
             bag_dir=self.bag_dir,
             files=self.files,
@@ -323,7 +172,6 @@ class BagReader:
             metadata_version=self.metadata.version if self.metadata else None,
         )
 
-    # --------------------------------------------------------------- messages
     def messages(
         self,
         topics: Iterable[str] | None = None,
@@ -332,35 +180,34 @@ class BagReader:
     ) -> Iterator[BagMessage]:
         """Messages with ``start_ns <= log time < end_ns`` on ``topics`` (None: all).
 
-        Log-time order for a finished file; file (receive) order otherwise.
+        Log-time order over all files (file order first on equal times); within
+        an unfinished file, file (receive) order.
         """
-        wanted = set(topics) if topics is not None else None
-        if self._summary is not None:
-            with open(self.path, "rb") as f:
-                reader = SeekingReader(f)
-                for _schema, ch, msg in reader.iter_messages(
-                    topics=list(wanted) if wanted is not None else None,
-                    starting_at=start_ns,
-                    ending_before=end_ns,
-                    log_time_order=True,
-                ):
-                    yield BagMessage(ch.topic, msg.log_time, msg.publish_time, msg.data,
-                                     msg.sequence, ch.id)
+        wanted = list(topics) if topics is not None else None
+        streams = [f.messages(wanted, start_ns, end_ns) for f in self.parts]
+        if len(streams) == 1:
+            yield from streams[0]
             return
-        channels: dict[int, Channel] = {}
-        for rec in iter_records(self.path):
-            if isinstance(rec, Channel):
-                channels[rec.id] = rec
-            elif isinstance(rec, Message):
-                ch = channels.get(rec.channel_id)
-                if ch is None or (wanted is not None and ch.topic not in wanted):
-                    continue
-                if start_ns is not None and rec.log_time < start_ns:
-                    continue
-                if end_ns is not None and rec.log_time >= end_ns:
-                    continue
-                yield BagMessage(ch.topic, rec.log_time, rec.publish_time, rec.data,
-                                 rec.sequence, ch.id)
+        yield from _merge(streams)
+
+
+def _merge(streams: list[Iterator[BagMessage]]) -> Iterator[BagMessage]:
+    """Merge per-file message streams by log time (ties: earlier file first)."""
+    heap: list[tuple[int, int, int, BagMessage]] = []
+    seq = 0
+    for k, s in enumerate(streams):
+        m = next(s, None)
+        if m is not None:
+            heap.append((m.log_time_ns, k, seq, m))
+            seq += 1
+    heapq.heapify(heap)
+    while heap:
+        _t, k, _s, m = heapq.heappop(heap)
+        yield m
+        nxt = next(streams[k], None)
+        if nxt is not None:
+            heapq.heappush(heap, (nxt.log_time_ns, k, seq, nxt))
+            seq += 1
 
 
 @dataclass
@@ -376,70 +223,25 @@ class ReindexResult:
 
 def reindex(path: Path, *, compression: str = "none", keep_original: bool = False
             ) -> ReindexResult:  # fmt: skip
-    """Rebuild a bag's MCAP index and summary and its ``metadata.yaml``.
+    """Rebuild the index and summary of every file of a bag, and its ``metadata.yaml``.
 
-    Every intact record up to the first truncated or corrupt one is copied
-    into a new finished MCAP file (same topics, QoS metadata, schemas,
-    timestamps and message order), which atomically replaces the old file
-    (kept as ``<file>.orig`` with ``keep_original``). A finished file is
-    rewritten too (its metadata.yaml regenerated from the data).
+    Each file: see :func:`msl_sim.bag.mcapfile.recover_file` (kept as
+    ``<file>.orig`` with ``keep_original``). ``was_complete`` is True when no
+    file was unfinished; ``reason`` says why the others were.
     """
     bag_dir, files, _meta = find_bag_files(Path(path))
-    if len(files) != 1:
-        raise BagError(f"{bag_dir}: expected one .mcap file, found {len(files)}")
-    src = files[0]
-    tmp = src.with_name(src.name + ".reindex.tmp")
-    res = ScanResult()
-    schema_map: dict[int, int] = {}
-    channel_map: dict[int, int] = {}
-    channels: dict[int, Channel] = {}
-    schemas: dict[int, Schema] = {}
-    counts: dict[int, int] = {}
-    start: int | None = None
-    end: int | None = None
-    with open(tmp, "wb") as out:
-        w = Writer(out, compression=COMPRESSIONS[compression], enable_crcs=True)
-        w.start(profile=PROFILE, library=LIBRARY)
-        for rec in iter_records(src, res):
-            if isinstance(rec, Schema):
-                if rec.id not in schema_map:
-                    schemas[rec.id] = rec
-                    schema_map[rec.id] = w.register_schema(rec.name, rec.encoding, rec.data)
-            elif isinstance(rec, Channel):
-                if rec.id not in channel_map:
-                    sid = schema_map.get(rec.schema_id, 0)
-                    channels[rec.id] = rec
-                    channel_map[rec.id] = w.register_channel(
-                        rec.topic, rec.message_encoding, sid, dict(rec.metadata))
-            elif isinstance(rec, Message):
-                cid = channel_map.get(rec.channel_id)
-                if cid is None:
-                    continue  # message of a channel whose record was lost
-                w.add_message(cid, rec.log_time, rec.data, rec.publish_time, rec.sequence)
-                counts[cid] = counts.get(cid, 0) + 1
-                start = rec.log_time if start is None else min(start, rec.log_time)
-                end = rec.log_time if end is None else max(end, rec.log_time)
-        topics = [
-            _topic_from_channel(ch, schemas.get(ch.schema_id), counts.get(channel_map[old], 0))
-            for old, ch in sorted(channels.items(), key=lambda kv: channel_map[kv[0]])
-        ]
-        meta = build_metadata(src.name, topics, start, end,
-                              "" if compression == "none" else compression)
-        w.flush()
-        w.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata(meta)})
-        w.finish()
-        out.flush()
-        os.fsync(out.fileno())
-    if keep_original:
-        os.replace(src, src.with_name(src.name + ".orig"))
-    os.replace(tmp, src)
+    results = [recover_file(f, compression=compression, keep_original=keep_original)
+               for f in files]
+    meta = merge_metadata([r.metadata for r in results],
+                          "" if compression == "none" else compression)
     write_metadata(bag_dir, meta)
     return ReindexResult(
         metadata=meta,
-        was_complete=res.complete,
+        was_complete=all(r.was_complete for r in results),
         recovered_messages=meta.message_count,
-        dropped_bytes=res.file_size - res.valid_bytes if not res.complete else 0,
-        reason=res.error,
+        dropped_bytes=sum(r.dropped_bytes for r in results),
+        reason="; ".join(f"{f.name}: {r.reason}" for f, r in zip(files, results, strict=True)
+                         if r.reason),
     )
 
 

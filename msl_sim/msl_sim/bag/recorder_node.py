@@ -20,111 +20,39 @@
   publication sequence number.
 * The callback drains every message already queued on its subscription, so
   the executor's per-wake-up cost is paid once per burst, not per message.
-* Chunks are written out at least every ``flush_period_s``; SIGINT / SIGTERM
-  (or ``--max-duration``) finish the file (index, summary) and write
+* Particle clouds (``/<robot>/particles``, the largest stream by far) are
+  decimated: one message in ``particles_every`` is kept (default 10; 1 keeps
+  all, 0 drops them).
+* Chunks are written out at least every ``flush_period_s``; a new file is
+  started every ``max_bag_duration_s`` of log time or ``max_bag_size`` bytes
+  (``ros2 bag record -d / -b``); ``resume`` continues an existing bag in its
+  next file (a recorder restarted after a crash). SIGINT / SIGTERM (or
+  ``stop_after_s`` wall seconds) finish the file (index, summary) and write
   ``metadata.yaml``.
 """
 
 from __future__ import annotations
 
-import importlib
-import signal
+import re
 import sys
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
-from msl_sim.bag.errors import BagError
-from msl_sim.bag.qos_yaml import QosProfileData, QosTime, request_for_offers
+from msl_sim.bag.options import RecordOptions
+from msl_sim.bag.qos_yaml import request_for_offers
+from msl_sim.bag.ros_shell import StopFlag, import_message_type, profile_data, run_node
 from msl_sim.bag.topics import TopicFilter
-from msl_sim.bag.writer import DEFAULT_CHUNK_SIZE, DEFAULT_FLUSH_PERIOD_S, BagWriter
+from msl_sim.bag.writer import BagWriter
 
-
-@dataclass
-class RecordOptions:
-    """Options of ``msl-bag record`` (see ``msl-bag record --help``)."""
-
-    output: Path
-    topics: list[str] = field(default_factory=list)
-    regex: str | None = None
-    exclude: str | None = None
-    all_topics: bool = False
-    include_hidden: bool = False
-    use_sim_time: bool = False
-    max_duration_s: float | None = None
-    compression: str = "none"
-    chunk_size: int = DEFAULT_CHUNK_SIZE
-    flush_period_s: float = DEFAULT_FLUSH_PERIOD_S
-    discovery_period_s: float = 0.1
-    qos_depth: int = 1000
-    node_name: str = "msl_bag_recorder"
-    overwrite: bool = False
-
-    def validate(self) -> None:
-        """Raise :class:`BagError` naming the first bad option."""
-        if self.max_duration_s is not None and not self.max_duration_s > 0:
-            raise BagError("max_duration: must be > 0 seconds")
-        if not self.flush_period_s > 0:
-            raise BagError("flush_period: must be > 0 seconds")
-        if not self.discovery_period_s > 0:
-            raise BagError("discovery_period: must be > 0 seconds")
-        if self.qos_depth < 1:
-            raise BagError("qos_depth: must be >= 1")
-
-
-def import_message_type(type_name: str) -> Any:
-    """The Python class of ``pkg/msg/Type`` (or ``pkg/srv/Type_Event`` ...)."""
-    parts = type_name.split("/")
-    if len(parts) < 2:
-        raise ImportError(f"invalid type name {type_name!r}")
-    module = importlib.import_module(".".join(parts[:-1]))
-    return getattr(module, parts[-1])
-
-
-_REL = {
-    ReliabilityPolicy.RELIABLE: "reliable",
-    ReliabilityPolicy.BEST_EFFORT: "best_effort",
-    ReliabilityPolicy.SYSTEM_DEFAULT: "system_default",
-}
-_DUR = {
-    DurabilityPolicy.TRANSIENT_LOCAL: "transient_local",
-    DurabilityPolicy.VOLATILE: "volatile",
-    DurabilityPolicy.SYSTEM_DEFAULT: "system_default",
-}
-_HIST = {
-    HistoryPolicy.KEEP_LAST: "keep_last",
-    HistoryPolicy.KEEP_ALL: "keep_all",
-    HistoryPolicy.SYSTEM_DEFAULT: "system_default",
-}
-
-
-def _qtime(d: Any) -> QosTime:
-    return QosTime.from_ns(int(d.nanoseconds))
-
-
-def profile_data(q: QoSProfile) -> QosProfileData:
-    """An rclpy ``QoSProfile`` (from discovery) as rosbag2's profile data."""
-    return QosProfileData(
-        history=_HIST.get(q.history, "unknown"),
-        depth=int(q.depth),
-        reliability=_REL.get(q.reliability, "unknown"),
-        durability=_DUR.get(q.durability, "unknown"),
-        deadline=_qtime(q.deadline),
-        lifespan=_qtime(q.lifespan),
-        liveliness={1: "automatic", 3: "manual_by_topic", 0: "system_default"}.get(
-            int(q.liveliness), "unknown"),
-        liveliness_lease_duration=_qtime(q.liveliness_lease_duration),
-        avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions),
-    )
+#: Topics decimated by ``particles_every`` (the localization node's particle clouds).
+PARTICLES_TOPIC = re.compile(r"/particles$")
 
 
 @dataclass
@@ -139,6 +67,7 @@ class _Recorded:
     transient: bool
     sub: Any = None
     received: int = 0
+    keep_every: int = 1  # write one message in this many (decimation)
 
 
 class RecorderNode(Node):
@@ -160,6 +89,9 @@ class RecorderNode(Node):
             chunk_size=opts.chunk_size,
             flush_period_s=opts.flush_period_s,
             overwrite=opts.overwrite,
+            max_file_duration_s=opts.max_bag_duration_s,
+            max_file_size=opts.max_bag_size,
+            resume=opts.resume,
         )
         self.recorded: dict[str, _Recorded] = {}
         self._ignored: set[str] = set()
@@ -171,9 +103,11 @@ class RecorderNode(Node):
         self.create_timer(opts.discovery_period_s, self.discover, clock=steady)
         self.create_timer(min(0.1, max(opts.flush_period_s / 2, 0.01)),
                           self.writer.flush_if_due, clock=steady)
-        if opts.max_duration_s is not None:
+        if opts.stop_after_s is not None:
             self.create_timer(0.05, self._check_duration, clock=steady)
-        self.get_logger().info(f"recording to {self.writer.path}")
+        resumed = f" (resuming a bag of {self.writer.resumed_files} file(s))" \
+            if self.writer.resumed_files else ""
+        self.get_logger().info(f"recording to {self.writer.path}{resumed}")
         self.discover()
 
     # ---------------------------------------------------------------- discovery
@@ -192,7 +126,8 @@ class RecorderNode(Node):
                 if recheck:
                     self._maybe_downgrade(rec)
                 continue
-            if not self.filter.matches(name):
+            if not self.filter.matches(name) or (
+                    self.opts.particles_every == 0 and PARTICLES_TOPIC.search(name)):
                 continue
             if len(types) != 1:
                 self.get_logger().warning(f"{name}: several types {types}, not recorded")
@@ -216,7 +151,9 @@ class RecorderNode(Node):
         if type_hash is not None and not type_hash.startswith("RIHS"):
             type_hash = None
         cid = self.writer.add_topic(name, type_name, offers, type_hash=type_hash)
-        rec = _Recorded(name, type_name, msg_type, cid, reliable, transient)
+        rec = _Recorded(name, type_name, msg_type, cid, reliable, transient,
+                        keep_every=self.opts.particles_every if PARTICLES_TOPIC.search(name)
+                        else 1)
         self._create_sub(rec)
         self.recorded[name] = rec
         self.get_logger().info(
@@ -266,12 +203,16 @@ class RecorderNode(Node):
         # directly avoids building an rclpy Time per message.
         get_now = self._clock.handle.get_now
 
+        every = rec.keep_every
+
         def on_message(data: bytes, info: dict[str, Any]) -> None:
             sub = rec.sub
             n = 0
             while True:
-                writer.write(cid, data, get_now().nanoseconds, info.get("source_timestamp") or None,
-                             info.get("publication_sequence_number") or 0)
+                if (rec.received + n) % every == 0:
+                    writer.write(cid, data, get_now().nanoseconds,
+                                 info.get("source_timestamp") or None,
+                                 info.get("publication_sequence_number") or 0)
                 n += 1
                 # Drain what is already queued (cheaper than one executor wake-up each).
                 try:
@@ -287,7 +228,7 @@ class RecorderNode(Node):
         return on_message
 
     def _check_duration(self) -> None:
-        if time.monotonic() - self._t_start >= float(self.opts.max_duration_s or 0):
+        if time.monotonic() - self._t_start >= float(self.opts.stop_after_s or 0):
             self.stop_requested = True
 
     # -------------------------------------------------------------------- close
@@ -303,51 +244,20 @@ class RecorderNode(Node):
         )
 
 
-class StopFlag:
-    """Set by SIGINT / SIGTERM (our handlers replace rclpy's, so shutdown stays orderly)."""
-
-    def __init__(self) -> None:
-        self.set = False
-        self.signal: int | None = None
-
-    def install(self) -> None:
-        """Handle SIGINT and SIGTERM by setting the flag."""
-
-        def handler(signum: int, _frame: object) -> None:
-            self.set = True
-            self.signal = signum
-
-        signal.signal(signal.SIGINT, handler)
-        signal.signal(signal.SIGTERM, handler)
-
-
 def run(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
-    """Record until SIGINT / SIGTERM / max duration; returns the exit code."""
-    stop = StopFlag()
-    stop.install()
-    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
-    node: RecorderNode | None = None
-    try:
+    """Record until SIGINT / SIGTERM / ``stop_after_s``; returns the exit code."""
+    stopped: list[StopFlag] = []
+    ex: list[SingleThreadedExecutor] = []
+
+    def make(stop: StopFlag) -> RecorderNode:
         node = RecorderNode(opts)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.stop_requested and not stop.set:
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        # A second signal must not interrupt writing the index.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        stopped.append(stop)
+        ex.append(SingleThreadedExecutor())
+        ex[0].add_node(node)
+        return node
 
+    def body(node: RecorderNode) -> None:
+        while node.context.ok() and not node.stop_requested and not stopped[0].set:
+            ex[0].spin_once(timeout_sec=0.1)
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point (``msl-bag record`` is the usual way: see :mod:`msl_sim.bag.cli`)."""
-    from msl_sim.bag.cli import main as cli_main
-
-    return cli_main(["record", *(args if args is not None else sys.argv[1:])])
+    return run_node(make, body, ros_args, finish=lambda node: node.close())

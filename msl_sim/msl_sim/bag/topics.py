@@ -66,3 +66,33 @@ class TopicFilter:
     def select(self, names: Iterable[str]) -> list[str]:
         """The matching names, in order."""
         return [n for n in names if self.matches(n)]
+
+
+def select_for_playback(names: Iterable[str], topics: Iterable[str] | None = None,
+                        regex: str | None = None, exclude_regex: str | None = None,
+                        exclude_topics: Iterable[str] = ()) -> list[str]:
+    """The topics ``msl-bag play`` replays (``ros2 bag play`` rules), in the given order.
+
+    Those listed in ``topics`` or matching ``regex`` (searched) -- every topic
+    when neither is given -- minus those matching ``exclude_regex`` or listed in
+    ``exclude_topics``.
+
+    Raises:
+        BagError: an invalid regular expression.
+    """
+    for key, value in (("regex", regex), ("exclude_regex", exclude_regex)):
+        if value is not None:
+            try:
+                re.compile(value)
+            except re.error as exc:
+                raise BagError(f"{key}: invalid regular expression {value!r}: {exc}") from None
+    listed = {absolute(t) for t in topics or ()}
+    dropped = {absolute(t) for t in exclude_topics}
+    out = []
+    for n in names:
+        take = (not listed and regex is None) or n in listed or (
+            regex is not None and re.search(regex, n) is not None)
+        if take and n not in dropped and not (
+                exclude_regex is not None and re.search(exclude_regex, n)):
+            out.append(n)
+    return out
