@@ -7,7 +7,6 @@ the command line in :mod:`msl_sim.bag.cli`).
 
 from __future__ import annotations
 
-import importlib
 import signal
 import sys
 from collections.abc import Callable
@@ -16,7 +15,10 @@ from typing import Any
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from msl_runtime.msgtypes import import_message_type
 from msl_sim.bag.qos_yaml import QosProfileData, QosTime
+
+__all__ = ["StopFlag", "import_message_type", "profile_data", "qos_profile", "run_node"]
 
 
 class StopFlag:
@@ -35,15 +37,6 @@ class StopFlag:
 
         signal.signal(signal.SIGINT, handler)
         signal.signal(signal.SIGTERM, handler)
-
-
-def import_message_type(type_name: str) -> Any:
-    """The Python class of ``pkg/msg/Type`` (or ``pkg/srv/Type_Event`` ...)."""
-    parts = type_name.split("/")
-    if len(parts) < 2:
-        raise ImportError(f"invalid type name {type_name!r}")
-    module = importlib.import_module(".".join(parts[:-1]))
-    return getattr(module, parts[-1])
 
 
 _REL = {
