@@ -201,7 +201,8 @@ def load_param_file(path: str | Path, cls: type[T], node_name: str) -> T:
         if not isinstance(params, dict):
             raise ParameterError(f"{key}.ros__parameters", "expected a mapping", str(p))
         merged.update(params)
-    merged.pop("use_sim_time", None)
+    for key in (*ROS_PARAMETERS, "qos_overrides"):  # every rclpy node's own (ros2 param dump)
+        merged.pop(key, None)
     return from_mapping(cls, merged, origin=str(p))
 
 
