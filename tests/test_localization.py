@@ -141,9 +141,10 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
                     and pub_map.get_subscription_count() > 0, timeout=30)
     assert ok, loc.output()
 
-    # 1. a reading before the map: dropped
-    for k in range(5):
-        pub_b.publish(_beacons(_ranges(3.0, 3.0), 0.1 * k))
+    # 1. readings before the map: held (a replay's burst may overtake the latched map)
+    early = [_beacons(_ranges(3.0, 3.0), 0.1 * k) for k in range(5)]
+    for m in early:
+        pub_b.publish(m)
     spin_until(ros, lambda: False, timeout=1.0)
     assert not got
 
@@ -159,6 +160,10 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
     grid[0, :] = grid[-1, :] = grid[:, 0] = grid[:, -1] = True
     pub_map.publish(grid_to_msg(GridMap(grid, 1.0)))
     spin_until(ros, lambda: "filters (re)started" in loc.output(), timeout=10)
+    # ... and answered once the map is there
+    assert spin_until(ros, lambda: len(got) == 5, timeout=10), loc.output()
+    assert [_stamp(m) for m in got] == [_stamp(m) for m in early]
+    got.clear()
 
     # 3. the burst: every kind of malformed input, many times
     nan = float("nan")
@@ -205,7 +210,7 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
     assert math.dist((last.x, last.y), (6.5, 4.5)) < 0.5
     assert loc.proc.poll() is None
     out = loc.output()
-    assert "dropping beacon reading" in out and "no /map yet" in out
+    assert "dropping beacon reading" in out
     assert "dropping malformed /map" in out and "dropping odometry" in out
     assert "dropping initialpose" in out
     # throttled: far fewer warning lines than malformed messages (200+ beacons alone)

@@ -169,6 +169,33 @@ def monitored_subscription(node: object, msg_type: type, topic: str, spec: QosSp
     return sub
 
 
+def drain_subscription(sub: object, limit: int = 1000) -> int:
+    """Take the messages already queued on ``sub`` now and run its callback on each.
+
+    For a node that must not act on a timeout while the input it waits for is
+    queued but not yet taken (a burst: the executor takes one message per
+    subscription and wait). Returns how many were taken (at most ``limit``).
+    """
+    from rclpy.subscription import Subscription
+
+    n = 0
+    while n < limit:
+        try:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+        except Exception:  # destroyed meanwhile
+            return n
+        if taken is None:
+            return n
+        msg, info = taken
+        if sub._callback_type is Subscription.CallbackType.WithMessageInfo:
+            sub.callback(msg, info)
+        else:
+            sub.callback(msg)
+        n += 1
+    return n
+
+
 def wait_until_ready(executor: object, not_ready: Callable[[], list[str]], timeout_s: float,
                      ok: Callable[[], bool] = lambda: True, settle_s: float = 0.3) -> list[str]:
     """Spin ``executor`` until ``not_ready()`` is empty, ``ok()`` is False or ``timeout_s``

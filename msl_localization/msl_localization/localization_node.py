@@ -27,9 +27,11 @@ either order (and in bursts from a bag replay): :class:`msl_localization.pairing
 holds each reading until the odometry of its stamp is there (or ``odom_wait``
 wall seconds passed) and releases readings in stamp order.
 
-Malformed input (NaN/inf where not allowed, wrong array sizes, unknown
-beacon model, a reading before the map, an initial pose in another frame) is
-dropped with a throttled warning; the node keeps running. It never reads
+Readings that come before the first ``/map`` (a bag replay's burst can overtake
+the latched map) are held, the last 100 per robot, and processed when it
+arrives. Malformed input (NaN/inf where not allowed, wrong array sizes,
+unknown beacon model, an initial pose in another frame) is dropped with a
+throttled warning; the node keeps running. It never reads
 ground truth. Parameters: :class:`LocalizationConfig` (defaults mirrored in
 ``config/localization.yaml``); invalid parameters stop it with exit code 2.
 
@@ -43,6 +45,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
@@ -72,6 +75,7 @@ from msl_runtime.geometry import map_to_odom
 from msl_runtime.msgconv import grid_from_msg, transform_msg
 from msl_runtime.ros_common import (
     Throttle,
+    drain_subscription,
     fast_publisher,
     from_time_msg,
     monitored_subscription,
@@ -95,6 +99,8 @@ class _Robot:
         self.t_used: float | None = None  # stamp (s) of the last update
         self.updates = 0
         self.odom_frame = C.odom_frame(name)  # the odometry messages' frame_id once seen
+        self.early: deque = deque(maxlen=C.SENSOR_SUB.depth)  # readings before the first map
+        self.odom_sub: object = None
 
 
 class LocalizationNode(Node):
@@ -140,10 +146,11 @@ class LocalizationNode(Node):
             m = PoseWithCovarianceStamped()
             m.header.frame_id = C.MAP_FRAME
             self._pose_msg[name] = m
-            for topic, typ, cb in ((C.ODOM, Odometry, self._on_odom),
-                                   (C.BEACONS, BeaconRanges, self._on_beacons)):
-                monitored_subscription(self, typ, C.robot_topic(name, topic), sensor,
-                                       lambda msg, n=name, cb=cb: cb(n, msg), self.throttle)
+            self.robots[name].odom_sub = monitored_subscription(
+                self, Odometry, C.robot_topic(name, C.ODOM), sensor,
+                lambda msg, n=name: self._on_odom(n, msg), self.throttle)
+            monitored_subscription(self, BeaconRanges, C.robot_topic(name, C.BEACONS), sensor,
+                                   lambda msg, n=name: self._on_beacons(n, msg), self.throttle)
             self.create_subscription(
                 PoseWithCovarianceStamped, C.robot_topic(name, C.INITIAL_POSE),
                 lambda msg, n=name: self._on_initialpose(n, msg), qos(C.INITIAL_POSE.qos))
@@ -173,11 +180,14 @@ class LocalizationNode(Node):
         self.map = gm
         for robot in self.robots.values():
             robot.pf = self._new_filter(robot)  # global localization at the next reading
-            robot.odom_used = robot.odom
+            robot.odom_used = None  # odometry reference: the next processed reading's
             robot.pairer.reset()
         self.get_logger().info(
-            f"map {gm.cols}x{gm.rows} cells at {gm.resolution} m: filters (re)started"
-        )
+            f"map {gm.cols}x{gm.rows} cells at {gm.resolution} m: filters (re)started")
+        for robot in self.robots.values():  # readings that came before the map (a burst)
+            while robot.early:
+                for p in robot.pairer.add_reading(*robot.early.popleft(), time.monotonic()):
+                    self._process(robot, p)
 
     def _on_odom(self, name: str, msg: Odometry) -> None:
         robot = self.robots[name]
@@ -186,8 +196,6 @@ class LocalizationNode(Node):
         except MeasurementError as exc:
             self._warn(f"odom_{name}", f"{name}: dropping odometry: {exc}")
             return
-        if robot.odom is None:
-            robot.odom_used = pose
         robot.odom = pose
         robot.odom_frame = msg.header.frame_id or robot.odom_frame
         for p in robot.pairer.add_odom(stamp_ns(msg.header.stamp), pose):
@@ -195,13 +203,15 @@ class LocalizationNode(Node):
 
     def _on_beacons(self, name: str, msg: BeaconRanges) -> None:
         robot = self.robots[name]
-        if self.map is None or robot.pf is None:
-            self._warn(f"nomap_{name}", f"{name}: dropping beacon reading: no /map yet")
-            return
         try:
             reading = reading_from_msg(msg)
         except MeasurementError as exc:
             self._warn(f"beacons_{name}", f"{name}: dropping beacon reading: {exc}")
+            return
+        if self.map is None or robot.pf is None:  # held (the last 100) until the map comes
+            if len(robot.early) == robot.early.maxlen:
+                self._warn(f"nomap_{name}", f"{name}: dropping beacon reading: no /map yet")
+            robot.early.append((stamp_ns(msg.header.stamp), reading, msg.header.stamp))
             return
         stale = robot.pairer.dropped_stale
         ready = robot.pairer.add_reading(stamp_ns(msg.header.stamp), reading, msg.header.stamp,
@@ -229,9 +239,10 @@ class LocalizationNode(Node):
         )
 
     def _flush_pending(self) -> None:
-        now = time.monotonic()
         for robot in self.robots.values():
-            for p in robot.pairer.flush(now):
+            if robot.pairer.pending and robot.odom_sub is not None:
+                drain_subscription(robot.odom_sub)  # odometry queued in a burst is not late
+            for p in robot.pairer.flush(time.monotonic()):
                 self._process(robot, p)
 
     # ---------------------------------------------------------------- update
@@ -242,7 +253,9 @@ class LocalizationNode(Node):
         if pf is None:
             return
         t = from_time_msg(paired.stamp)
-        if paired.odom is not None and robot.odom_used is not None:
+        if paired.odom is not None:
+            if robot.odom_used is None:
+                robot.odom_used = paired.odom
             dt = 0.0 if robot.t_used is None else max(0.0, t - robot.t_used)
             pf.predict(_increment(robot.odom_used, paired.odom), dt)
             robot.odom_used = paired.odom

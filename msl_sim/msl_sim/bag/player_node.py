@@ -101,12 +101,17 @@ class PlayerNode(Node):
         self.published += 1
         self.published_by_topic[m.topic] += 1
 
-    def wait_for_subscribers(self, timeout_s: float) -> bool:
-        """Wait until every publisher has a subscriber (or ``timeout_s``); True if all."""
+    def wait_for_subscribers(self, timeout_s: float, settle_s: float = 0.5) -> bool:
+        """Wait until every publisher has a subscriber (or ``timeout_s``); True if all.
+
+        Then ``settle_s`` more: discovery completes on the subscriber's side a
+        moment after ours, and a best-effort subscriber drops what comes before.
+        """
         deadline = time.monotonic() + timeout_s
         while self._ok():
             missing = [n for n, p in self.publishers_.items() if p.get_subscription_count() == 0]
             if not missing:
+                time.sleep(settle_s)
                 return True
             if time.monotonic() >= deadline:
                 self.get_logger().warning(f"no subscriber after {timeout_s:.1f} s on {missing}")
