@@ -73,3 +73,12 @@ def test_map_to_odom_chained_with_odometry_gives_the_estimate():
     np.testing.assert_allclose(compose(odo, inverse(odo)), np.zeros((50, 3)), atol=1e-9)
     # odometry that agrees with the estimate needs no correction
     np.testing.assert_allclose(map_to_odom(est, est), np.zeros((50, 3)), atol=1e-9)
+
+
+def test_sequence_gaps_count_skipped_numbers_and_rebase_on_a_new_writer():
+    from msl_runtime.ros_common import SequenceGaps
+
+    g = SequenceGaps()
+    assert [g.add(s) for s in (5, 6, 7, 10, 11)] == [0, 0, 0, 2, 0]  # joined late at 5: no loss
+    assert g.add(1) == 0 and g.add(4) == 2  # a restarted publisher starts a new baseline
+    assert g.lost == 4
