@@ -14,15 +14,23 @@ so the result is printed as a ratio to a baseline of the same run):
    published message is in the bag, then bisects between the last lossless
    and the first lossy rate (``--bisect`` steps).
 
+   The ramp runs once per ``--compression`` (default: ``zstd`` -- the
+   recorder's default -- and ``none``), so the cost of chunk compression is
+   a ratio measured in the same run.
 3. reference: the same ramp into a bare rclpy process whose raw
    subscriptions (same QoS) only count -- the ceiling of any Python recorder.
 
-Prints each step, then the highest lossless rate, the baseline and their
-ratio (and the ratio to the counting subscriber), and the headroom over a
-3-robot mission at 200 ticks/s (18 per-robot topics + /clock = 3800 msgs/s).
+The messages are 256 different Odometry messages (random poses and
+covariances), so zstd sees realistic, not all-zero, data.
 
-Usage: ``python bench/bench_recorder.py [--seconds 5] [--topics 4] [--start 2000]``
-(source ``ros2_ws/env.sh`` first). ``--publisher`` is the internal publisher mode.
+Prints each step, then the highest lossless rate per compression, the
+baseline and their ratio (and the ratio to the counting subscriber), and the
+headroom over a 3-robot mission at 200 ticks/s (18 per-robot topics + /clock
+= 3800 msgs/s).
+
+Usage: ``python bench/bench_recorder.py [--seconds 5] [--topics 4] [--start 2000]
+[--compression zstd none]`` (source ``ros2_ws/env.sh`` first). ``--publisher``
+is the internal publisher mode.
 """
 
 from __future__ import annotations
@@ -53,10 +61,19 @@ def run_publisher(args: argparse.Namespace) -> int:
     node = rclpy.create_node("bench_publisher")
     pubs = [node.create_publisher(Odometry, f"/bench/t{k}", QoSProfile(depth=args.pub_depth))
             for k in range(args.topics)]
-    msg = Odometry()
-    msg.header.frame_id = "map"
-    msg.child_frame_id = "agent_0/base_link"
-    data = serialize_message(msg)  # published raw: the generator's own cost stays small
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    pool = []
+    for _ in range(256):  # varied content: compression sees realistic data
+        msg = Odometry()
+        msg.header.frame_id = "agent_0/odom"
+        msg.child_frame_id = "agent_0/base_link"
+        msg.pose.pose.position.x, msg.pose.pose.position.y = rng.uniform(0, 30, 2).tolist()
+        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = rng.uniform(-1, 1, 2).tolist()
+        msg.pose.covariance = rng.normal(0, 0.1, 36).tolist()
+        msg.twist.twist.linear.x = float(rng.uniform(0, 1.5))
+        pool.append(serialize_message(msg))  # published raw: the generator stays cheap
     if args.wait:
         deadline = time.monotonic() + 30
         while any(p.get_subscription_count() == 0 for p in pubs):
@@ -77,7 +94,7 @@ def run_publisher(args: argparse.Namespace) -> int:
             time.sleep(0.0005)
             continue
         for _ in range(due):
-            pubs[n % args.topics].publish(data)
+            pubs[n % args.topics].publish(pool[n % len(pool)])
             n += 1
     elapsed = time.monotonic() - t0
     acked = all(p.wait_for_all_acked(Duration(seconds=10)) for p in pubs) if args.wait else True
@@ -140,15 +157,15 @@ def baseline(args: argparse.Namespace, domain: int) -> float:
 
 
 def step(args: argparse.Namespace, rate: float, domain: int, work: Path,
-         consumer: str = "recorder") -> dict:
+         consumer: str = "recorder", compression: str = "zstd") -> dict:
     """Run the publisher at ``rate`` msgs/s into the consumer; returns published, received."""
     from msl_sim.bag.reader import BagReader
 
-    bag = work / f"bag_{consumer}_{int(rate)}"
+    bag = work / f"bag_{consumer}_{compression}_{int(rate)}"
     env = _env(domain)
     if consumer == "recorder":
         cmd = ["msl-bag", "record", "-o", str(bag), "-e", "^/bench/",
-               "--qos-depth", str(args.qos_depth)]
+               "--qos-depth", str(args.qos_depth), "--compression", compression]
     else:
         cmd = [sys.executable, __file__, "--counter", "--topics", str(args.topics),
                "--qos-depth", str(args.qos_depth)]
@@ -176,18 +193,20 @@ def step(args: argparse.Namespace, rate: float, domain: int, work: Path,
             "achieved": res["rate"], "lossless": recorded == res["published"]}
 
 
-def ramp(args: argparse.Namespace, domain: int, work: Path, consumer: str) -> float:
+def ramp(args: argparse.Namespace, domain: int, work: Path, consumer: str,
+         compression: str = "zstd") -> float:
     """Highest lossless rate (msgs/s actually published) for ``consumer``."""
     good, bad = 0.0, None
+    label = consumer if consumer != "recorder" else f"rec/{compression}"
 
     def show(r: dict) -> None:
-        print(f"  {consumer:8s} target {r['target']:8,.0f}/s  achieved {r['achieved']:8,.0f}/s  "
+        print(f"  {label:9s} target {r['target']:8,.0f}/s  achieved {r['achieved']:8,.0f}/s  "
               f"published {r['published']:7d}  received {r['recorded']:7d}  "
               f"{'lossless' if r['lossless'] else 'LOSS'}", flush=True)
 
     rate = args.start
     while True:
-        r = step(args, rate, domain, work, consumer)
+        r = step(args, rate, domain, work, consumer, compression)
         show(r)
         if not r["lossless"]:
             bad = rate
@@ -201,7 +220,7 @@ def ramp(args: argparse.Namespace, domain: int, work: Path, consumer: str) -> fl
         lo, hi = good or args.start / 2, bad
         for _ in range(args.bisect):
             mid = (lo + hi) / 2
-            r = step(args, mid, domain, work, consumer)
+            r = step(args, mid, domain, work, consumer, compression)
             show(r)
             if r["lossless"]:
                 lo, good = mid, max(good, r["achieved"])
@@ -222,6 +241,9 @@ def main() -> int:
     ap.add_argument("--qos-depth", type=int, default=1000, help="recorder queue depth")
     ap.add_argument("--start", type=float, default=2000.0, help="first rate, msgs/s")
     ap.add_argument("--bisect", type=int, default=3, help="bisection steps after the ramp")
+    ap.add_argument("--compression", nargs="+", default=["zstd", "none"],
+                    choices=["zstd", "lz4", "none"],
+                    help="recorder chunk compressions to ramp (default: zstd none)")
     ap.add_argument("--no-counter", action="store_true",
                     help="skip the bare counting-subscriber reference ramp")
     args = ap.parse_args()
@@ -230,23 +252,28 @@ def main() -> int:
     if args.counter:
         return run_counter(args)
 
-    domain = 1 + (os.getpid() * 53) % 200
-    base = baseline(args, domain)
-    print(f"baseline: publisher alone (no subscriber): {base:,.0f} msgs/s "
-          f"({args.topics} topics, nav_msgs/Odometry)", flush=True)
-    with tempfile.TemporaryDirectory(prefix="bench_recorder_") as tmp:
+    from msl_sim.domains import claim_domain
+
+    with claim_domain() as claim, tempfile.TemporaryDirectory(prefix="bench_recorder_") as tmp:
+        domain = claim.domain_id
+        base = baseline(args, domain)
+        print(f"baseline: publisher alone (no subscriber): {base:,.0f} msgs/s "
+              f"({args.topics} topics, nav_msgs/Odometry)", flush=True)
         work = Path(tmp)
         counter = ramp(args, domain, work, "counter") if not args.no_counter else float("nan")
-        good = ramp(args, domain, work, "recorder")
+        good = {c: ramp(args, domain, work, "recorder", c) for c in args.compression}
     print()
-    print(f"recorder sustained, zero loss: {good:,.0f} msgs/s")
     print(f"publisher alone (same run):    {base:,.0f} msgs/s")
-    print(f"ratio recorder / publisher:    {good / base:.2f}")
     if not args.no_counter:
-        print(f"bare rclpy counting subscriber, zero loss (same run): {counter:,.0f} msgs/s; "
-              f"ratio recorder / counter: {good / counter:.2f}")
-    print(f"mission load (3 robots, 200 ticks/s): {MISSION_RATE} msgs/s -> headroom "
-          f"x{good / MISSION_RATE:.1f}")
+        print(f"bare rclpy counting subscriber, zero loss (same run): {counter:,.0f} msgs/s")
+    for c, g in good.items():
+        print(f"recorder --compression {c:5s} sustained, zero loss: {g:,.0f} msgs/s; "
+              f"/ publisher {g / base:.2f}"
+              + (f", / counter {g / counter:.2f}" if not args.no_counter else "")
+              + f"; headroom over the 3-robot mission ({MISSION_RATE} msgs/s) "
+              f"x{g / MISSION_RATE:.1f}")
+    if "zstd" in good and "none" in good:
+        print(f"ratio zstd / none: {good['zstd'] / good['none']:.2f}")
     return 0
 
 
