@@ -135,8 +135,11 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
     pub_i = ros.create_publisher(PoseWithCovarianceStamped, "/agent_0/initialpose",
                                  _qos(C.INITIAL_POSE.qos))
     pub_map = ros.create_publisher(OccupancyGrid, "/map", _qos(C.MAP.qos))
+    # reliable: every message counts here (a best-effort reader may drop the first ones
+    # while discovery completes on its side)
     loc = launch(["localization-node", "--ros-args", "-p", "robots:=[agent_0]",
-                  "-p", "variant:=standard", "-p", "warn_period:=60.0"], name="localization")
+                  "-p", "variant:=standard", "-p", "warn_period:=60.0",
+                  "-p", "sensor_qos:=reliable"], name="localization")
     ok = spin_until(ros, lambda: pub_b.get_subscription_count() > 0
                     and pub_map.get_subscription_count() > 0, timeout=30)
     assert ok, loc.output()

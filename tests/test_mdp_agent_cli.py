@@ -23,7 +23,8 @@ def _installed() -> None:
         (["-p", "confirm_radius:=-1.0"], "confirm_radius"),
         (["-p", "connectivity:=6"], "connectivity"),
         (["-p", "action_selection:=pomdp"], "action_selection"),
-        (["-p", "thrust1:=1"], "thrust1"),  # an integer for a float parameter
+        (["-p", "thrust1:=fast"], "thrust1"),  # a string for a float (an int is accepted,
+        #                                         as in parameter files)
     ],
 )
 def test_bad_parameter_exits_2_naming_the_field(ros_env, args: list[str], field: str) -> None:
