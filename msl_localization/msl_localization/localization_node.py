@@ -11,18 +11,32 @@ For every robot in ``robots`` (one process serves them all):
   (PoseWithCovarianceStamped, frame ``map``) **stamped with the reading's
   stamp**, so the lockstep chain simulator → localization → controller works;
   every ``particles_every`` updates also ``/<robot>/particles`` (PoseArray,
-  at most ``particles_max`` poses).
+  at most ``particles_max`` poses), and on ``/tf`` the transform
+  ``map → <robot>/odom`` (AMCL's convention: the correction between the
+  estimate and the odometry of the reading's stamp, so ``map → odom →
+  base_link`` places the robot at the estimate; the odometry frame is the
+  ``frame_id`` of the robot's odometry messages).
+
+QoS. The sensor subscriptions (odom, beacons) are ``sensor_qos`` (best
+effort by default, which accepts reliable and best-effort publishers; depth
+100 absorbs bursts such as a bag replay); lost messages (a queue overflow or
+a transport drop) are reported in a throttled warning.
 
 Ordering. Odometry and beacon readings of one stamp arrive on two topics in
 either order (and in bursts from a bag replay): :class:`msl_localization.pairing.OdomPairer`
 holds each reading until the odometry of its stamp is there (or ``odom_wait``
 wall seconds passed) and releases readings in stamp order.
 
-Malformed input (NaN/inf where not allowed, wrong array sizes, unknown
-beacon model, a reading before the map, an initial pose in another frame) is
-dropped with a throttled warning; the node keeps running. It never reads
+Readings that come before the first ``/map`` (a bag replay's burst can overtake
+the latched map) are held, the last 100 per robot, and processed when it
+arrives. Malformed input (NaN/inf where not allowed, wrong array sizes,
+unknown beacon model, an initial pose in another frame) is dropped with a
+throttled warning; the node keeps running. It never reads
 ground truth. Parameters: :class:`LocalizationConfig` (defaults mirrored in
 ``config/localization.yaml``); invalid parameters stop it with exit code 2.
+
+Time. Poses and transforms carry the readings' stamps; ``use_sim_time`` (default
+false, as every ROS node) only affects the node's clock (log stamps).
 
 Run: ``localization-node --ros-args -p robots:="[agent_0, agent_1]" -p use_sim_time:=true``
 """
@@ -31,13 +45,14 @@ from __future__ import annotations
 
 import sys
 import time
+from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
+from tf2_msgs.msg import TFMessage
 
 from msl_interfaces.msg import BeaconRanges
 from msl_localization.errors import MeasurementError
@@ -56,8 +71,19 @@ from msl_localization.ros_convert import (
 from msl_runtime import contract as C
 from msl_runtime import params as P
 from msl_runtime.errors import MapError
-from msl_runtime.msgconv import grid_from_msg
-from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
+from msl_runtime.geometry import map_to_odom
+from msl_runtime.msgconv import grid_from_msg, transform_msg
+from msl_runtime.ros_common import (
+    Throttle,
+    drain_subscription,
+    fast_publisher,
+    from_time_msg,
+    monitored_subscription,
+    qos,
+    spin_node,
+    stamp_ns,
+    to_time_msg,
+)
 
 
 class _Robot:
@@ -72,17 +98,16 @@ class _Robot:
         self.odom_used: np.ndarray | None = None  # odometry pose at the last update
         self.t_used: float | None = None  # stamp (s) of the last update
         self.updates = 0
+        self.odom_frame = C.odom_frame(name)  # the odometry messages' frame_id once seen
+        self.early: deque = deque(maxlen=C.SENSOR_SUB.depth)  # readings before the first map
+        self.odom_sub: object = None
 
 
 class LocalizationNode(Node):
     """See the module docstring."""
 
     def __init__(self) -> None:
-        super().__init__(
-            NODE_NAME,
-            parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)],
-            allow_undeclared_parameters=False,
-        )
+        super().__init__(NODE_NAME)
         P.declare(self, LocalizationConfig)
         self.cfg: LocalizationConfig = P.read(self, LocalizationConfig)
         self.filter_cfg = self.cfg.filter_config()
@@ -108,6 +133,9 @@ class LocalizationNode(Node):
         self.pub_particles: dict[str, object] = {}
         self._pose_msg: dict[str, PoseWithCovarianceStamped] = {}
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
+        self.pub_tf = fast_publisher(self, TFMessage, C.TF.name, C.TF.qos) \
+            if self.cfg.tf_broadcast else None
+        sensor = C.sensor_subscription(self.cfg.sensor_qos)
         for name in self.cfg.robots:
             self.pub_pose[name] = fast_publisher(
                 self, PoseWithCovarianceStamped, C.robot_topic(name, C.POSE), C.POSE.qos
@@ -118,12 +146,14 @@ class LocalizationNode(Node):
             m = PoseWithCovarianceStamped()
             m.header.frame_id = C.MAP_FRAME
             self._pose_msg[name] = m
-            for topic, typ, cb in ((C.ODOM, Odometry, self._on_odom),
-                                   (C.BEACONS, BeaconRanges, self._on_beacons),
-                                   (C.INITIAL_POSE, PoseWithCovarianceStamped,
-                                    self._on_initialpose)):
-                self.create_subscription(typ, C.robot_topic(name, topic),
-                                         lambda msg, n=name, cb=cb: cb(n, msg), qos(topic.qos))
+            self.robots[name].odom_sub = monitored_subscription(
+                self, Odometry, C.robot_topic(name, C.ODOM), sensor,
+                lambda msg, n=name: self._on_odom(n, msg), self.throttle)
+            monitored_subscription(self, BeaconRanges, C.robot_topic(name, C.BEACONS), sensor,
+                                   lambda msg, n=name: self._on_beacons(n, msg), self.throttle)
+            self.create_subscription(
+                PoseWithCovarianceStamped, C.robot_topic(name, C.INITIAL_POSE),
+                lambda msg, n=name: self._on_initialpose(n, msg), qos(C.INITIAL_POSE.qos))
 
     # -------------------------------------------------------------- helpers
 
@@ -150,11 +180,14 @@ class LocalizationNode(Node):
         self.map = gm
         for robot in self.robots.values():
             robot.pf = self._new_filter(robot)  # global localization at the next reading
-            robot.odom_used = robot.odom
+            robot.odom_used = None  # odometry reference: the next processed reading's
             robot.pairer.reset()
         self.get_logger().info(
-            f"map {gm.cols}x{gm.rows} cells at {gm.resolution} m: filters (re)started"
-        )
+            f"map {gm.cols}x{gm.rows} cells at {gm.resolution} m: filters (re)started")
+        for robot in self.robots.values():  # readings that came before the map (a burst)
+            while robot.early:
+                for p in robot.pairer.add_reading(*robot.early.popleft(), time.monotonic()):
+                    self._process(robot, p)
 
     def _on_odom(self, name: str, msg: Odometry) -> None:
         robot = self.robots[name]
@@ -163,21 +196,22 @@ class LocalizationNode(Node):
         except MeasurementError as exc:
             self._warn(f"odom_{name}", f"{name}: dropping odometry: {exc}")
             return
-        if robot.odom is None:
-            robot.odom_used = pose
         robot.odom = pose
+        robot.odom_frame = msg.header.frame_id or robot.odom_frame
         for p in robot.pairer.add_odom(stamp_ns(msg.header.stamp), pose):
             self._process(robot, p)
 
     def _on_beacons(self, name: str, msg: BeaconRanges) -> None:
         robot = self.robots[name]
-        if self.map is None or robot.pf is None:
-            self._warn(f"nomap_{name}", f"{name}: dropping beacon reading: no /map yet")
-            return
         try:
             reading = reading_from_msg(msg)
         except MeasurementError as exc:
             self._warn(f"beacons_{name}", f"{name}: dropping beacon reading: {exc}")
+            return
+        if self.map is None or robot.pf is None:  # held (the last 100) until the map comes
+            if len(robot.early) == robot.early.maxlen:
+                self._warn(f"nomap_{name}", f"{name}: dropping beacon reading: no /map yet")
+            robot.early.append((stamp_ns(msg.header.stamp), reading, msg.header.stamp))
             return
         stale = robot.pairer.dropped_stale
         ready = robot.pairer.add_reading(stamp_ns(msg.header.stamp), reading, msg.header.stamp,
@@ -205,9 +239,10 @@ class LocalizationNode(Node):
         )
 
     def _flush_pending(self) -> None:
-        now = time.monotonic()
         for robot in self.robots.values():
-            for p in robot.pairer.flush(now):
+            if robot.pairer.pending and robot.odom_sub is not None:
+                drain_subscription(robot.odom_sub)  # odometry queued in a burst is not late
+            for p in robot.pairer.flush(time.monotonic()):
                 self._process(robot, p)
 
     # ---------------------------------------------------------------- update
@@ -218,7 +253,9 @@ class LocalizationNode(Node):
         if pf is None:
             return
         t = from_time_msg(paired.stamp)
-        if paired.odom is not None and robot.odom_used is not None:
+        if paired.odom is not None:
+            if robot.odom_used is None:
+                robot.odom_used = paired.odom
             dt = 0.0 if robot.t_used is None else max(0.0, t - robot.t_used)
             pf.predict(_increment(robot.odom_used, paired.odom), dt)
             robot.odom_used = paired.odom
@@ -242,6 +279,11 @@ class LocalizationNode(Node):
             pa = particles_msg(pf.particles, self.cfg.particles_max)
             pa.header.stamp = paired.stamp
             self.pub_particles[robot.name].publish(pa)
+        if self.pub_tf is not None and paired.odom is not None:
+            stamp = paired.stamp if not self.cfg.transform_tolerance else \
+                to_time_msg(t + self.cfg.transform_tolerance)
+            self.pub_tf.publish(TFMessage(transforms=[transform_msg(
+                C.MAP_FRAME, robot.odom_frame, map_to_odom(est.pose, paired.odom), stamp)]))
 
 
 def main(args: list[str] | None = None) -> int:
