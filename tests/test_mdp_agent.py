@@ -7,7 +7,10 @@ test may) ``/mdp_agent/ground_truth``.
 
 World (12 × 7 m, 1 m cells): a wall at x ∈ [5, 6) from y = 1 to 5 splits the
 room; the only way from the west side to the east side is over its northern
-end (y ∈ [5, 6)). The robot starts at (2.5, 1.5) on the west side.
+end (y ∈ [5, 6)). The robot starts at (2.5, 1.5) on the west side. The two
+eastern sources are 3 m apart with narrow plumes (spread 1.2 m): wider ones would
+merge into one peak between them, which the agent's sensor check cannot split
+(docs/planner.md, "Limits").
 """
 
 from __future__ import annotations
@@ -36,8 +39,8 @@ world:
     #....#.....#
     ############
 sources:
-  - {x: 8.5, y: 1.5, intensity: 1.0, profile: gaussian, spread: 2.0}
-  - {x: 8.5, y: 4.5, intensity: 0.8, profile: gaussian, spread: 2.0}
+  - {x: 8.5, y: 1.5, intensity: 1.0, profile: gaussian, spread: 1.2}
+  - {x: 8.5, y: 4.5, intensity: 0.8, profile: gaussian, spread: 1.2}
   - {x: 1.5, y: 4.5, intensity: 0.5, profile: gaussian, spread: 2.0}
   - {x: 10.5, y: 5.5, intensity: 0.3, profile: gaussian, spread: 2.0}  # never reported
 beacons:
@@ -71,6 +74,7 @@ class Probe:
 
         self.ros = ros
         self.confirmed: list = []
+        self.rejected: list = []
         self.cmds: list[tuple[int, float, float]] = []  # (stamp ns, v, w)
         self.pose_stamps: list[int] = []
         self.truth: list[tuple[float, float]] = []
@@ -78,6 +82,8 @@ class Probe:
         robot = C.MDP_AGENT
         ros.create_subscription(SourceReport, C.SOURCES_CONFIRMED.name, self.confirmed.append,
                                 qos(C.SOURCES_CONFIRMED.qos))
+        ros.create_subscription(SourceReport, C.SOURCES_REJECTED.name, self.rejected.append,
+                                qos(C.SOURCES_REJECTED.qos))
         ros.create_subscription(
             TwistStamped, C.robot_topic(robot, C.CMD_VEL),
             lambda m: self.cmds.append((stamp_ns(m.header.stamp), m.twist.linear.x,
@@ -97,9 +103,13 @@ class Probe:
                                         qos(C.SOURCES_REPORTED.qos))
         self._msg = SourceReport
 
-    def report(self, x: float, y: float, robot: str = "agent_0", rid: int = 0) -> None:
+    def report(self, x: float, y: float, robot: str = "agent_0", rid: int = 0,
+               stamp_s: float = 0.0) -> None:
+        from msl_runtime.ros_common import to_time_msg
+
         m = self._msg()
         m.header.frame_id = "map"
+        m.header.stamp = to_time_msg(stamp_s)
         m.robot, m.id = robot, rid
         m.position.x, m.position.y = float(x), float(y)
         m.position_std = 0.3
@@ -143,7 +153,9 @@ def test_report_makes_the_robot_drive_around_the_wall_confirm_once_and_go_idle(
     assert len(probe.confirmed) == 1
     c = probe.confirmed[0]
     assert (c.robot, c.report_robot, c.report_id) == ("mdp_agent", "agent_1", 4)
-    assert (c.position.x, c.position.y) == (8.5, 1.5)
+    # confirmed at the peak its own sensor found (the source is at the report)
+    assert c.status == c.STATUS_CONFIRMED
+    assert math.hypot(c.position.x - 8.5, c.position.y - 1.5) < 0.35
     # drove around the northern end of the wall, never through it
     assert max(y for _, y in probe.truth) > 5.0
     assert not any(_in_wall(x, y) for x, y in probe.truth)
@@ -170,12 +182,13 @@ def test_report_makes_the_robot_drive_around_the_wall_confirm_once_and_go_idle(
 
 def test_two_reports_are_served_in_arrival_order(launch, ros, tmp_path):
     probe, agent, _ = _start(launch, ros, tmp_path)
-    probe.report(8.5, 4.5, robot="agent_0", rid=0)  # east of the wall, found first
+    # east of the wall, found first (stamp 0.0 s); ties would go by robot name
+    probe.report(8.5, 4.5, robot="agent_1", rid=0, stamp_s=0.0)
     time.sleep(0.05)
-    probe.report(1.5, 4.5, robot="agent_1", rid=0)  # west, close to the robot: second
+    probe.report(1.5, 4.5, robot="agent_0", rid=0, stamp_s=0.1)  # west, close: second
     ok = probe.spin(lambda: len(probe.confirmed) >= 2, timeout=180)
     assert ok, f"{len(probe.confirmed)} confirmations\n{agent.output()[-3000:]}"
-    assert [c.report_robot for c in probe.confirmed] == ["agent_0", "agent_1"]
+    assert [c.report_robot for c in probe.confirmed] == ["agent_1", "agent_0"]
     assert [c.id for c in probe.confirmed] == [0, 1]
 
 
@@ -191,9 +204,14 @@ def test_reports_in_a_wall_duplicates_and_malformed_ones_are_ignored(launch, ros
     assert all(v == 0.0 and w == 0.0 for _, v, w in probe.cmds)
     log = agent.output()
     assert "inside an obstacle" in log and "outside the map" in log
+    # the two with a position are rejected on /sources/rejected, with the reason
+    probe.spin(lambda: len(probe.rejected) >= 2, timeout=30)
+    rejected = 2  # SourceReport.STATUS_REJECTED
+    assert [(r.report_id, r.status, r.reason) for r in probe.rejected] == [
+        (0, rejected, "inside an obstacle"), (1, rejected, "outside the map")]
     # the node keeps running: a valid report and its duplicate give one confirmation
-    probe.report(1.5, 4.5, robot="agent_1", rid=7)
-    probe.report(1.9, 4.2, robot="agent_0", rid=8)
+    probe.report(1.5, 4.5, robot="agent_1", rid=7, stamp_s=0.0)
+    probe.report(1.9, 4.2, robot="agent_0", rid=8, stamp_s=0.1)
     assert probe.spin(lambda: probe.confirmed, timeout=120), agent.output()[-3000:]
     n = len(probe.cmds)
     probe.spin(lambda: len(probe.cmds) >= n + 30, timeout=30)

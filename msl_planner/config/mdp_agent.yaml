@@ -1,5 +1,5 @@
 # Parameters of the MDP-agent node (mdp-agent), with their defaults.
-# Mirrors msl_planner.agent_core.AgentConfig (a unit test checks it).
+# Mirrors msl_planner.agent_config.AgentConfig (a unit test checks it).
 # Use: mdp-agent --ros-args -r __ns:=/mdp_agent --params-file mdp_agent.yaml
 # ("/**" matches the node in any namespace.)
 /**:
@@ -23,4 +23,20 @@
     unknown_is_obstacle: true
     action_selection: policy
     particles_max_age: 1.0
+    order: fifo
+    verify: true
+    verify_turn: 3.5
+    verify_min_ratio: 0.5
+    verify_snr: 5.0
+    verify_settle: 0.4
+    verify_max_looks: 4
+    verify_search_radius: 3.0
+    refine_tolerance: 0.25
+    stall_time: 10.0
+    stall_progress: 0.5
+    max_stalls: 3
+    block_ahead: 1.5
+    backup_time: 1.0
+    gradient_wait: 0.25
+    sensor_qos: best_effort
     throttle_s: 2.0

@@ -1,305 +1,65 @@
 """The MDP agent's behaviour, without ROS (thesis §7.2, Table 7.1, Fig. 7.1; §6.4).
 
 The MDP agent does the homing: search agents report sources; the agent serves
-the reports first found, first served, plans to each with value iteration on
-the occupancy grid, follows the policy from its pose estimate and confirms
-the source on arrival, after which the simulator attenuates it.
+the reports (first found, first served by default), plans to each with value
+iteration on the occupancy grid, follows the policy from its pose estimate,
+checks on arrival with its own gradient sensor that a source is there and
+confirms it (after which the simulator attenuates it) or rejects the report.
 
-* :class:`TargetQueue`: the FIFO of reported sources. A report closer than the
-  confirm radius to a target already queued, being served, confirmed or given
-  up is a duplicate and is merged into it (dropped).
-* :class:`GridPlanner`: the grid MDP of the current map with the target's cell
-  as the goal, solved by :func:`msl_planner.value_iteration.value_iteration`;
-  re-planned whenever the target or the map changes.
-* :func:`twist_towards`: turns "drive to this waypoint" into (v, ω) within the
-  robot's limits: thrust 1 (default 0.5 m/s), thrust 2 = 3 × thrust 1 on long
-  straight stretches (§5.3.3), and a yaw rate of at most ``turn_step / dt``
-  (0.1 rad per 0.1 s tick, §6.2).
-* :class:`MdpAgentCore`: the whole behaviour per pose estimate: answer every
-  pose with a command (zero when idle), detect arrival, confirm, take the next
-  target. With ``action_selection = "qmdp"`` the move maximises the expected
-  Q-value over the particle cloud of the localization node (QMDP, Littman,
-  Cassandra & Kaelbling 1995) instead of taking the policy at the pose
-  estimate; the thesis (§6.4, Fig. 6.6) maps the policy on the estimate only.
+Per pose estimate (:meth:`MdpAgentCore.step`, one command per tick, zero when idle):
 
-Pure numpy; no rclpy. The node (:mod:`msl_planner.mdp_agent_node`) converts messages.
+1. Reports whose stamp + ``REPORT_LAG_S`` has passed enter the queue
+   (:class:`msl_planner.targets.ReportInbox`; deterministic in lockstep);
+   invalid ones (off the map, in an obstacle) are rejected at once, duplicates
+   merged.
+2. Without a current target the next one is taken (``order``: ``fifo`` or
+   ``nearest``) and planned to (:class:`msl_planner.planning.GridPlanner`); a target
+   no path reaches is dropped as unreachable.
+3. **Drive**: the policy's move at the pose estimate (or QMDP over the particle
+   cloud) becomes a waypoint, :func:`twist_towards` a command. The
+   :class:`~msl_planner.watchdog.ProgressWatchdog` watches the cost to go: after
+   ``stall_time`` s without ``stall_progress`` m of progress the robot backs up
+   for ``backup_time`` s and re-plans with the cells ahead of it marked blocked
+   (a robot in the way, a pose estimate pushing into a wall); after
+   ``max_stalls`` stalls the target is dropped as unreachable with the reason.
+4. **Look** (within ``confirm_radius`` of the report): the robot turns in place,
+   the readings of its own sensor are fitted (:mod:`msl_planner.verify`), and the
+   target is confirmed at the peak, rejected, or refined (drive to the peak
+   estimate and look again).
+
+Every decision (confirmed / rejected / unreachable, position, reason) is in
+:attr:`StepOutput.decisions`; the node publishes them on ``/sources/confirmed``
+and ``/sources/rejected``. Pure numpy; no rclpy.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from enum import Enum
 
 import numpy as np
 
-from msl_planner.errors import ParameterError
-from msl_planner.mdp import GridMDP, grid_mdp
-from msl_planner.value_iteration import ViResult, greedy_path, q_values, value_iteration
+from msl_planner.agent_config import AgentConfig
+from msl_planner.planning import GridPlanner, PathLengths, Plan, check_report
+from msl_planner.targets import OfferResult, Outcome, ReportInbox, Target, TargetQueue
+from msl_planner.verify import GradientSample, Look, Verdict, VerdictKind, judge
+from msl_planner.watchdog import ProgressWatchdog
+from msl_runtime.contract import REPORT_LAG_S
 from msl_runtime.geometry import wrap_scalar
 from msl_runtime.grid import GridMap
 
-
-@dataclass(frozen=True)
-class AgentConfig:
-    """Parameters of the MDP agent (node parameters; defaults mirrored in
-    ``config/mdp_agent.yaml``).
-
-    Attributes:
-        robot: name used in ``SourceReport.robot`` of confirmations; "" = the
-            node's namespace (``mdp_agent``).
-        confirm_radius: m; arrival (and duplicate) distance; match the scenario's
-            ``mission.confirm_radius``.
-        thrust1: m/s, forward speed of thrust 1.
-        thrust2_factor: thrust 2 = factor × thrust 1.
-        use_thrust2: drive at thrust 2 on straight stretches of the plan.
-        boost_distance: m of straight plan ahead (and distance to the target)
-            needed before thrust 2 is used.
-        turn_step: rad per tick, the largest heading change in one tick.
-        dt: s per tick (with ``turn_step``: |ω| ≤ turn_step / dt).
-        heading_gain: (rad/s) per rad of heading error.
-        turn_in_place: rad; above this heading error the robot turns without moving.
-        connectivity: 4 or 8 moves of the planning MDP.
-        p_intended: probability that a planned move goes where intended (slip model).
-        living_cost: cost per metre moved (planning only).
-        tol: value-iteration tolerance.
-        max_sweeps: value-iteration sweep limit.
-        occupied_threshold: OccupancyGrid values ≥ this are obstacles.
-        unknown_is_obstacle: treat unknown cells (-1) as obstacles.
-        action_selection: ``policy`` (move of the policy at the pose estimate) or
-            ``qmdp`` (move maximising the expected Q over the particle cloud).
-        particles_max_age: s; older particle clouds are not used (falls back to policy).
-        throttle_s: wall s between repeated warnings of one kind.
-    """
-
-    robot: str = ""
-    confirm_radius: float = 1.0
-    thrust1: float = 0.5
-    thrust2_factor: float = 3.0
-    use_thrust2: bool = True
-    boost_distance: float = 2.0
-    turn_step: float = 0.1
-    dt: float = 0.1
-    heading_gain: float = 3.0
-    turn_in_place: float = 0.8
-    connectivity: int = 8
-    p_intended: float = 0.8
-    living_cost: float = 1.0
-    tol: float = 1e-6
-    max_sweeps: int = 100000
-    occupied_threshold: int = 50
-    unknown_is_obstacle: bool = True
-    action_selection: str = "policy"
-    particles_max_age: float = 1.0
-    throttle_s: float = 2.0
-
-    def validate(self) -> None:
-        """Raise :class:`ParameterError` naming the first bad field."""
-        positive = ("confirm_radius", "thrust1", "turn_step", "dt", "heading_gain", "tol",
-                    "throttle_s", "turn_in_place")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ParameterError(name, f"must be > 0, got {getattr(self, name)!r}")
-        if self.thrust2_factor < 1.0:
-            raise ParameterError("thrust2_factor", f"must be >= 1, got {self.thrust2_factor!r}")
-        if self.boost_distance < 0 or self.particles_max_age < 0 or self.living_cost < 0:
-            bad = next(n for n in ("boost_distance", "particles_max_age", "living_cost")
-                       if getattr(self, n) < 0)
-            raise ParameterError(bad, "must be >= 0")
-        if self.connectivity not in (4, 8):
-            raise ParameterError("connectivity", f"must be 4 or 8, got {self.connectivity!r}")
-        if not 0.0 < self.p_intended <= 1.0:
-            raise ParameterError("p_intended", f"must be in (0, 1], got {self.p_intended!r}")
-        if self.max_sweeps <= 0:
-            raise ParameterError("max_sweeps", f"must be > 0, got {self.max_sweeps!r}")
-        if not 0 < self.occupied_threshold <= 100:
-            raise ParameterError("occupied_threshold", "must be in [1, 100]")
-        if self.action_selection not in ("policy", "qmdp"):
-            raise ParameterError("action_selection",
-                                 f"must be 'policy' or 'qmdp', got {self.action_selection!r}")
-
-    @property
-    def max_turn_rate(self) -> float:
-        """rad/s, the largest |ω|."""
-        return self.turn_step / self.dt
-
-    @property
-    def thrust2(self) -> float:
-        """m/s, forward speed of thrust 2."""
-        return self.thrust1 * self.thrust2_factor
+__all__ = ["AgentConfig", "Decision", "GradientSample", "MdpAgentCore", "Outcome", "Phase",
+           "StepOutput", "Target", "TargetQueue", "check_report", "twist_towards"]
 
 
-@dataclass
-class Target:
-    """A reported source the agent should visit.
+class Phase(str, Enum):
+    """What the agent is doing with its current target."""
 
-    Attributes:
-        x, y: m, map frame.
-        report_robot, report_id: who reported it, and their sequence number.
-        position_std: m, the report's uncertainty.
-        concentration: the report's measured concentration.
-        received_s: s, time the report arrived (ROS time of the node).
-    """
-
-    x: float
-    y: float
-    report_robot: str = ""
-    report_id: int = 0
-    position_std: float = 0.0
-    concentration: float = 0.0
-    received_s: float = 0.0
-
-    def distance(self, x: float, y: float) -> float:
-        """m from (x, y)."""
-        return math.hypot(self.x - x, self.y - y)
-
-
-def check_report(grid: GridMap | None, x: float, y: float) -> str | None:
-    """Why a reported position cannot be a target ("" reasons), or None if it is valid.
-
-    Without a map only finiteness is checked (the rest is checked when served).
-    """
-    if not (math.isfinite(x) and math.isfinite(y)):
-        return "non-finite position"
-    if grid is None:
-        return None
-    cell = grid.cell_at(x, y)
-    if cell is None:
-        return "outside the map"
-    if grid.grid[cell[1], cell[0]]:
-        return "inside an obstacle"
-    return None
-
-
-class TargetQueue:
-    """First found, first served queue of targets with duplicate merging.
-
-    ``current`` is the target being served (the head). A new report within
-    ``radius`` of a queued, current, confirmed or abandoned target is a duplicate.
-    """
-
-    def __init__(self, radius: float) -> None:
-        self.radius = float(radius)
-        self.pending: list[Target] = []
-        self.current: Target | None = None
-        self.confirmed: list[Target] = []
-        self.abandoned: list[Target] = []
-
-    def _near(self, targets: list[Target], t: Target) -> bool:
-        return any(o.distance(t.x, t.y) < self.radius for o in targets)
-
-    def offer(self, t: Target) -> str:
-        """Add a report: returns ``queued`` or why it was merged (``duplicate of ...``)."""
-        if self.current is not None and self.current.distance(t.x, t.y) < self.radius:
-            return "duplicate of the target being served"
-        for name, group in (("a queued target", self.pending),
-                            ("a confirmed source", self.confirmed),
-                            ("an abandoned target", self.abandoned)):
-            if self._near(group, t):
-                return f"duplicate of {name}"
-        self.pending.append(t)
-        return "queued"
-
-    def next(self) -> Target | None:
-        """The target being served, taking the oldest pending one when there is none."""
-        if self.current is None and self.pending:
-            self.current = self.pending.pop(0)
-        return self.current
-
-    def confirm_current(self) -> Target:
-        """Mark the current target confirmed and return it."""
-        assert self.current is not None
-        t, self.current = self.current, None
-        self.confirmed.append(t)
-        return t
-
-    def abandon_current(self) -> Target:
-        """Give up the current target (unreachable, in an obstacle) and return it."""
-        assert self.current is not None
-        t, self.current = self.current, None
-        self.abandoned.append(t)
-        return t
-
-    def __len__(self) -> int:
-        return len(self.pending) + (self.current is not None)
-
-
-@dataclass(eq=False)
-class Plan:
-    """A value-iteration plan to one target on one map."""
-
-    grid: GridMap
-    target: Target
-    goal_cell: tuple[int, int]  # (row, col): the MDP's array index of the target's cell
-    mdp: GridMDP
-    result: ViResult
-    map_version: int
-    _q: np.ndarray | None = None
-
-    @property
-    def q(self) -> np.ndarray:
-        """(A, S) Q-values of the solution (computed on first use, for QMDP)."""
-        if self._q is None:
-            self._q = q_values(self.mdp, self.result.values)
-        return self._q
-
-    def state_at(self, x: float, y: float) -> int:
-        """State of the cell containing (x, y); -1 off the map / in an obstacle."""
-        cell = self.grid.cell_at(x, y)
-        if cell is None:
-            return -1
-        return int(self.mdp.state_index[cell[1], cell[0]])
-
-    def usable(self, s: int) -> bool:
-        """The state can reach the goal (a finite value)."""
-        return s >= 0 and bool(np.isfinite(self.result.values[s]))
-
-    def path_xy(self, start: int) -> np.ndarray:
-        """(L, 2) m: cell centres along the intended moves from ``start``, then the target."""
-        pts = []
-        if self.usable(start):
-            for s in greedy_path(self.mdp, self.result.policy, start):
-                r, c = self.mdp.cells[s]
-                pts.append(self.grid.centre(int(c), int(r)))
-        pts.append((self.target.x, self.target.y))
-        return np.asarray(pts, dtype=np.float64)
-
-    def straight_ahead(self, s: int) -> float:
-        """m of plan ahead of state ``s`` that keeps the direction of its first move."""
-        a = int(self.result.policy[s]) if s >= 0 else -1
-        if a < 0:
-            return 0.0
-        step = float(np.hypot(*self.mdp.moves[a])) * self.grid.resolution
-        length, cur = 0.0, s
-        for _ in range(self.mdp.n_states):
-            if int(self.result.policy[cur]) != a:
-                break
-            nxt = int(self.mdp.succ[a, cur])
-            if nxt == cur:
-                break
-            length += step
-            cur = nxt
-        return length
-
-
-class GridPlanner:
-    """Builds and solves the grid MDP of a map for one target (see :class:`Plan`)."""
-
-    def __init__(self, cfg: AgentConfig) -> None:
-        self.cfg = cfg
-
-    def plan(self, grid: GridMap, target: Target, map_version: int) -> Plan | str:
-        """A :class:`Plan` to ``target`` on ``grid``, or why there is none (a string)."""
-        why = check_report(grid, target.x, target.y)
-        if why is not None:
-            return f"target {why}"
-        cell = grid.cell_at(target.x, target.y)
-        assert cell is not None
-        goal = (cell[1], cell[0])  # (row, col): the MDP indexes the grid array
-        mdp = grid_mdp(grid.grid, [goal], connectivity=self.cfg.connectivity,
-                       p_intended=self.cfg.p_intended,
-                       living_cost=self.cfg.living_cost * grid.resolution)
-        res = value_iteration(mdp, tol=self.cfg.tol, max_sweeps=self.cfg.max_sweeps)
-        return Plan(grid, target, goal, mdp, res, map_version)
+    IDLE = "idle"
+    DRIVE = "drive"  # towards the report, or a refinement point of a look
+    LOOK = "look"  # turning in place, reading its sensor
+    BACKUP = "backup"  # reversing after a stall
 
 
 def twist_towards(
@@ -327,24 +87,52 @@ def twist_towards(
     return speed * math.cos(err), w
 
 
+@dataclass(frozen=True)
+class Decision:
+    """How the agent closed a report.
+
+    Attributes:
+        outcome: confirmed, rejected or unreachable.
+        target: the report (its reported position and who reported it).
+        x, y: m; confirmed: the peak the agent found; otherwise the reported position.
+        reason: human readable (``SourceReport.reason``).
+        level: the concentration the decision rests on (NaN if none).
+    """
+
+    outcome: Outcome
+    target: Target
+    x: float
+    y: float
+    reason: str
+    level: float = math.nan
+
+
 @dataclass
 class StepOutput:
     """What the agent does in answer to one pose estimate.
 
     Attributes:
         v, w: the command (m/s, rad/s).
-        confirmed: the target confirmed in this step, if any.
+        decisions: reports closed in this step (in order).
         path: (L, 2) m, the plan from the robot's cell, when it changed (else None).
         events: (level, key, message) tuples to log (``key`` for throttling).
-        mode: ``idle`` | ``drive`` | ``recover`` | ``arrived``.
+        mode: ``idle`` | ``drive`` | ``recover`` | ``look`` | ``backup`` | ``arrived``.
     """
 
     v: float = 0.0
     w: float = 0.0
-    confirmed: Target | None = None
+    decisions: list[Decision] = field(default_factory=list)
     path: np.ndarray | None = None
     events: list[tuple[str, str, str]] = field(default_factory=list)
     mode: str = "idle"
+
+    @property
+    def confirmed(self) -> Target | None:
+        """The target confirmed in this step (at its confirmed position), if any."""
+        for d in self.decisions:
+            if d.outcome is Outcome.CONFIRMED:
+                return replace(d.target, x=d.x, y=d.y)
+        return None
 
 
 class MdpAgentCore:
@@ -353,15 +141,29 @@ class MdpAgentCore:
     def __init__(self, cfg: AgentConfig) -> None:
         cfg.validate()
         self.cfg = cfg
-        self.queue = TargetQueue(cfg.confirm_radius)
-        self.planner = GridPlanner(cfg)
+        self.queue = TargetQueue(cfg.confirm_radius, cfg.order)
+        self.inbox = ReportInbox(REPORT_LAG_S)
+        self.planner = GridPlanner(cfg.connectivity, cfg.p_intended, cfg.living_cost, cfg.tol,
+                                   cfg.max_sweeps)
         self.grid: GridMap | None = None
         self.map_version = 0
         self.plan: Plan | None = None
         self.particles: np.ndarray | None = None  # (N, 2) m
         self.particles_t: float = -math.inf
         self._path_key: tuple | None = None
+        self._lengths: PathLengths | None = None
         self.replans = 0
+        self.phase = Phase.IDLE
+        self.goal: tuple[float, float] | None = None  # point driven to
+        self.goal_tol = cfg.confirm_radius
+        self.look: Look | None = None
+        self.looks_done = 0
+        self.watchdog = ProgressWatchdog(cfg.stall_time, cfg.stall_progress)
+        self.stalls = 0  # of the current target
+        self.total_stalls = 0
+        self.blocked: set[tuple[int, int]] = set()  # (row, col), for the current target
+        self._backup_left = 0
+        self.decisions: list[Decision] = []
 
     # ------------------------------------------------------------ inputs
     def set_map(self, grid: GridMap) -> bool:
@@ -370,50 +172,124 @@ class MdpAgentCore:
             return False
         self.grid = grid
         self.map_version += 1
+        self._lengths = None
         return True
 
-    def offer_report(self, target: Target) -> str:
-        """A reported source: ``queued``, or why it is ignored."""
+    def offer_report(self, target: Target) -> tuple[OfferResult, str]:
+        """Queue a report now (no lag): ``(QUEUED, "")``, ``(DUPLICATE, why)`` or
+        ``(INVALID, why)``."""
         why = check_report(self.grid, target.x, target.y)
         if why is not None:
-            return why
+            return OfferResult.INVALID, why
         return self.queue.offer(target)
+
+    def receive_report(self, target: Target) -> bool:
+        """Hold a report until the pose stamped ``target.received_s + REPORT_LAG_S``;
+        False when it arrived after that (late: the run is not reproducible)."""
+        return self.inbox.add(target)
 
     def set_particles(self, xy: np.ndarray, t: float) -> None:
         """The latest particle cloud, (N, 2) m, stamped ``t`` s."""
         self.particles = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         self.particles_t = float(t)
 
-    # ------------------------------------------------------------ behaviour
+    # ------------------------------------------------------------ decisions
+    def _decide(self, out: StepOutput, outcome: Outcome, x: float, y: float, reason: str,
+                level: float = math.nan) -> None:
+        """Close the current target and reset the per-target state."""
+        t = self.queue.current
+        assert t is not None
+        self.queue.close_current(outcome, at=replace(t, x=x, y=y))
+        d = Decision(outcome, t, float(x), float(y), reason, float(level))
+        self.decisions.append(d)
+        out.decisions.append(d)
+        kind = {Outcome.CONFIRMED: "confirm", Outcome.REJECTED: "reject",
+                Outcome.UNREACHABLE: "abandon"}[outcome]
+        out.events.append(("info" if outcome is Outcome.CONFIRMED else "warn", kind,
+                           f"{outcome.value} {t.label} at ({t.x:.2f}, {t.y:.2f}): {reason}"))
+        self._reset_target()
+
+    def _reset_target(self) -> None:
+        self.plan = None
+        self.phase = Phase.IDLE
+        self.goal = None
+        self.look = None
+        self.looks_done = 0
+        self.stalls = 0
+        self.blocked = set()
+        self._backup_left = 0
+        self.watchdog.reset()
+
+    def _release_reports(self, out: StepOutput, t: float) -> None:
+        for target in self.inbox.due(t):
+            res, why = self.offer_report(target)
+            if res is OfferResult.QUEUED:
+                out.events.append(("info", "queued",
+                                   f"report {target.label} at ({target.x:.2f}, {target.y:.2f}) "
+                                   f"queued ({len(self.queue)} target(s) to serve)"))
+                continue
+            key = "reject" if res is OfferResult.INVALID else f"report_{res.value}"
+            out.events.append(("warn", key, f"ignoring report {target.label} at "
+                                            f"({target.x:.2f}, {target.y:.2f}): {why}"))
+            if res is OfferResult.INVALID and math.isfinite(target.x) and math.isfinite(target.y):
+                d = Decision(Outcome.REJECTED, target, target.x, target.y, why)
+                self.decisions.append(d)
+                out.decisions.append(d)
+
+    # ------------------------------------------------------------ planning
+    def _path_costs(self, x: float, y: float):
+        def cost(targets: list[Target]) -> list[float]:
+            if self._lengths is None:
+                self._lengths = PathLengths(self.grid)
+            return self._lengths.from_point(x, y, [(t.x, t.y) for t in targets])
+        return cost
+
     def _ensure_plan(self, out: StepOutput, x: float, y: float) -> Plan | None:
-        """The plan to the current target, planning (and abandoning targets that have no
-        plan or cannot be reached from the robot's position) as needed."""
+        """The plan to the current goal, taking the next target and planning as needed
+        (dropping targets no path reaches)."""
         assert self.grid is not None
         while True:
-            target = self.queue.next()
+            target = self.queue.next(self._path_costs(x, y))
             if target is None:
-                self.plan = None
+                self._reset_target()
                 return None
+            if self.goal is None:
+                self.goal, self.goal_tol = (target.x, target.y), self.cfg.confirm_radius
+                self.phase = Phase.DRIVE
             p = self.plan
-            if p is not None and p.target is target and p.map_version == self.map_version:
+            if p is not None and p.target is target and p.map_version == self.map_version \
+                    and p.goal_xy == self.goal:
                 return p
-            res = self.planner.plan(self.grid, target, self.map_version)
+            res = self._plan_to(out, target, x, y)
+            if isinstance(res, Plan):
+                return res
+            outcome = Outcome.REJECTED if res.startswith("goal") else Outcome.UNREACHABLE
+            self._decide(out, outcome, target.x, target.y, res)
+
+    def _plan_to(self, out: StepOutput, target: Target, x: float, y: float) -> Plan | str:
+        """Plan to the goal around the blocked cells (without them if they cut it off)."""
+        res: Plan | str = "no map"
+        for blocked in ([self.blocked, set()] if self.blocked else [set()]):
+            res = self.planner.plan(self.grid, target, self.map_version, self.goal, blocked)
             self.replans += 1
-            if isinstance(res, str) or not res.usable(self._start_state(res, x, y)):
-                why = res if isinstance(res, str) else "unreachable from the robot's position"
-                self.plan = None
-                self.queue.abandon_current()
-                out.events.append(("warn", "abandon",
-                                   f"abandoning target ({target.x:.2f}, {target.y:.2f}): {why}"))
-                continue
-            self.plan = res
-            self._path_key = None
-            out.events.append((
-                "info", "plan",
-                f"planned to ({target.x:.2f}, {target.y:.2f}) from {target.report_robot or '?'}"
-                f"#{target.report_id}: {res.result.sweeps} sweeps, "
-                f"{res.result.total_time_s * 1e3:.1f} ms"))
+            if isinstance(res, Plan) and res.usable(self._start_state(res, x, y)):
+                break
+            if isinstance(res, Plan):
+                res = "no path from the robot's position on the map"
+        if isinstance(res, str):
             return res
+        self.blocked = set(res.blocked)
+        self.plan = res
+        self._path_key = None
+        self.watchdog.reset()
+        where = "" if self.goal == (target.x, target.y) else \
+            f" (refining to ({self.goal[0]:.2f}, {self.goal[1]:.2f}))"
+        out.events.append((
+            "info", "plan",
+            f"planned to ({target.x:.2f}, {target.y:.2f}) from {target.label}{where}: "
+            f"{res.result.sweeps} sweeps, {res.result.total_time_s * 1e3:.1f} ms"
+            + (f", {len(res.blocked)} cell(s) blocked" if res.blocked else "")))
+        return res
 
     @staticmethod
     def _start_state(plan: Plan, x: float, y: float) -> int:
@@ -457,54 +333,119 @@ class MdpAgentCore:
             return -1
         return int(np.argmax(q[:, live].mean(axis=1)))
 
-    def step(self, x: float, y: float, yaw: float, t: float) -> StepOutput:
-        """Answer one pose estimate (x, y m, yaw rad, stamped t s) with a command."""
+    # ------------------------------------------------------------ behaviour
+    def step(self, x: float, y: float, yaw: float, t: float,
+             reading: GradientSample | None = None) -> StepOutput:
+        """Answer one pose estimate (x, y m, yaw rad, stamped t s) with a command;
+        ``reading`` is the own gradient sensor's reading of the same stamp (used while
+        looking; None: no reading this tick)."""
         out = StepOutput()
+        self._release_reports(out, t)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)):
             out.events.append(("warn", "bad_pose", "non-finite pose estimate: idling"))
             return out
-        if self.grid is None:
-            return out
+        if self.grid is not None:
+            self._act(out, x, y, yaw, t, reading)
+        return out
+
+    def _act(self, out: StepOutput, x: float, y: float, yaw: float, t: float,
+             reading: GradientSample | None) -> None:
+        if self.phase is Phase.BACKUP and self.queue.current is not None:
+            self._backup_left -= 1
+            if self._backup_left > 0:
+                out.v, out.mode = -0.5 * self.cfg.thrust1, "backup"
+                return
+            self.phase, self.plan = Phase.DRIVE, None  # re-plan around the blocked cells
+        if self.phase is Phase.LOOK and self.queue.current is not None:
+            self._look_step(out, x, y, yaw, reading)
+            return
         plan = self._ensure_plan(out, x, y)
         if plan is None:
             if self._path_key != ("idle",):
                 self._path_key = ("idle",)
                 out.path = np.zeros((0, 2))
-            return out
-        target = plan.target
-        if target.distance(x, y) <= self.cfg.confirm_radius:
-            out.confirmed = self.queue.confirm_current()
+            return
+        gx, gy = self.goal
+        if math.hypot(gx - x, gy - y) <= self.goal_tol:
             out.mode = "arrived"
-            out.events.append(("info", "confirm",
-                               f"arrived at ({target.x:.2f}, {target.y:.2f}): confirmed"))
-            self.plan = None
-            nxt = self._ensure_plan(out, x, y)
-            if nxt is None and self._path_key != ("idle",):
-                self._path_key = ("idle",)
-                out.path = np.zeros((0, 2))
-            return out
+            if not self.cfg.verify:
+                target = plan.target
+                self._decide(out, Outcome.CONFIRMED, target.x, target.y,
+                             "arrived (not verified: verify is off)")
+                return
+            self.phase, self.look = Phase.LOOK, Look()
+            out.events.append(("info", "look", f"looking for the source of "
+                               f"{plan.target.label} at ({x:.2f}, {y:.2f})"))
+            self._look_step(out, x, y, yaw, reading)
+            return
+        self._drive(out, plan, x, y, yaw, t)
+
+    def _look_step(self, out: StepOutput, x: float, y: float, yaw: float,
+                   reading: GradientSample | None) -> None:
+        """Turn in place and collect readings; decide when the look is complete."""
+        assert self.look is not None and self.queue.current is not None
+        self.look.add(x, y, yaw, reading)
+        out.mode = "look"
+        if self.look.ticks < self.cfg.look_ticks:
+            out.w = self.cfg.max_turn_rate
+            return
+        self.looks_done += 1
+        target = self.queue.current
+        noise = self.look.noise_std
+        verdict = judge(self.look.fit(), (target.x, target.y), target.concentration, noise,
+                        self.looks_done, [(c.x, c.y) for c in self.queue.confirmed],
+                        self.cfg.verify_params)
+        if verdict.kind is VerdictKind.REFINE:
+            verdict = self._refinement(verdict, x, y, target, noise)
+        if verdict.kind is VerdictKind.REFINE:
+            self.goal, self.goal_tol = (verdict.x, verdict.y), self.cfg.refine_tolerance
+            self.phase, self.plan, self.look = Phase.DRIVE, None, None
+            out.events.append(("info", "refine", f"{target.label}: {verdict.reason}: "
+                               f"moving to ({verdict.x:.2f}, {verdict.y:.2f})"))
+            return
+        outcome = Outcome.CONFIRMED if verdict.kind is VerdictKind.CONFIRM else Outcome.REJECTED
+        self._decide(out, outcome, verdict.x, verdict.y, verdict.reason, verdict.level)
+
+    def _refinement(self, verdict: Verdict, x: float, y: float, target: Target,
+                    noise: float) -> Verdict:
+        """Pull a refinement point out of obstacles (towards the robot); when no move is
+        possible, decide with this look as the last one."""
+        p = np.array([verdict.x, verdict.y])
+        o = np.array([x, y])
+        for f in np.linspace(1.0, 0.0, 11):
+            q = o + f * (p - o)
+            if check_report(self.grid, float(q[0]), float(q[1])) is None:
+                if f * float(np.hypot(*(p - o))) > self.cfg.refine_tolerance:
+                    return verdict._replace(x=float(q[0]), y=float(q[1]))
+                break
+        assert self.look is not None
+        return judge(self.look.fit(), (target.x, target.y), target.concentration, noise,
+                     self.cfg.verify_max_looks, [(c.x, c.y) for c in self.queue.confirmed],
+                     self.cfg.verify_params)
+
+    def _drive(self, out: StepOutput, plan: Plan, x: float, y: float, yaw: float,
+               t: float) -> None:
+        """Follow the plan; watch the progress."""
         s = plan.state_at(x, y)
         out.mode = "drive"
         if not plan.usable(s):
             s_rec = self._recovery_state(plan, x, y)
             if s_rec < 0:
                 out.events.append(("warn", "stuck", "no usable cell to recover to"))
-                return out
+                return
             r, c = plan.mdp.cells[s_rec]
             out.mode = "recover"
             out.events.append(("warn", "recover",
                                "pose estimate off the usable cells: heading to the nearest one"))
-            waypoint = plan.grid.centre(int(c), int(r))
-            out.v, out.w = twist_towards((x, y, yaw), waypoint, self.cfg)
+            out.v, out.w = twist_towards((x, y, yaw), plan.grid.centre(int(c), int(r)), self.cfg)
             self._update_path(out, plan, s_rec)
-            return out
+            self._watch(out, plan, s_rec, x, y, t)
+            return
+        gx, gy = self.goal
         if plan.mdp.goal[s]:
-            waypoint = (target.x, target.y)
-            boost = False
+            waypoint, boost = (gx, gy), False
         else:
-            a = -1
-            if self.cfg.action_selection == "qmdp":
-                a = self._qmdp_action(plan, t)
+            a = self._qmdp_action(plan, t) if self.cfg.action_selection == "qmdp" else -1
             if a < 0:
                 a = int(plan.result.policy[s])
                 r, c = plan.mdp.cells[plan.mdp.succ[a, s]]
@@ -513,18 +454,49 @@ class MdpAgentCore:
                 dc, dr = plan.mdp.moves[a]
                 step = plan.grid.resolution / math.hypot(dc, dr)
                 waypoint = (x + dc * step, y + dr * step)
-            nxt = int(plan.mdp.succ[a, s])
-            if plan.mdp.goal[nxt]:
-                waypoint = (target.x, target.y)
+            if plan.mdp.goal[int(plan.mdp.succ[a, s])]:
+                waypoint = (gx, gy)
             boost = (self.cfg.use_thrust2
                      and plan.straight_ahead(s) >= self.cfg.boost_distance
-                     and target.distance(x, y) > self.cfg.boost_distance + self.cfg.confirm_radius)
+                     and math.hypot(gx - x, gy - y) > self.cfg.boost_distance + self.goal_tol)
         v, w = twist_towards((x, y, yaw), waypoint, self.cfg, boost=boost)
         if boost and abs(w) >= 0.5 * self.cfg.max_turn_rate:
             v = min(v, self.cfg.thrust1)  # do not turn fast at thrust 2
         out.v, out.w = v, w
         self._update_path(out, plan, s)
-        return out
+        self._watch(out, plan, s, x, y, t)
+
+    def _watch(self, out: StepOutput, plan: Plan, s: int, x: float, y: float,
+               t: float) -> None:
+        """Progress watchdog: back up, block the cells ahead and re-plan; drop the target
+        after ``max_stalls`` stalls."""
+        gx, gy = self.goal
+        cost = math.hypot(gx - x, gy - y) if plan.usable(s) and plan.mdp.goal[s] \
+            else plan.cost_to_go(s)
+        if not self.watchdog.update(t, cost):
+            return
+        self.stalls += 1
+        self.total_stalls += 1
+        target = plan.target
+        if self.stalls >= self.cfg.max_stalls:
+            self._decide(out, Outcome.UNREACHABLE, target.x, target.y,
+                         f"no progress towards ({gx:.2f}, {gy:.2f}) for "
+                         f"{self.cfg.stall_time:.0f} s, {self.stalls} times (re-planned around "
+                         f"{len(self.blocked)} blocked cell(s))")
+            out.v = out.w = 0.0
+            return
+        ahead = plan.cells_ahead(s, self.cfg.block_ahead)
+        self.blocked |= set(ahead)
+        out.events.append(("warn", "stall",
+                           f"no progress towards ({gx:.2f}, {gy:.2f}) for "
+                           f"{self.cfg.stall_time:.0f} s (stall {self.stalls}): backing up and "
+                           f"re-planning around {len(ahead)} more blocked cell(s)"))
+        self._backup_left = max(round(self.cfg.backup_time / self.cfg.dt), 0)
+        if self._backup_left > 0:
+            self.phase = Phase.BACKUP
+            out.v, out.w, out.mode = -0.5 * self.cfg.thrust1, 0.0, "backup"
+        else:
+            self.plan = None
 
     def _update_path(self, out: StepOutput, plan: Plan, s: int) -> None:
         key = (id(plan), s)

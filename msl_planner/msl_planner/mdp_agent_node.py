@@ -1,20 +1,24 @@
-"""The MDP-agent node: first found, first served homing to reported sources (§7.2).
+"""The MDP-agent node: homing to reported sources, checked with its own sensor (§7.2).
 
 Thin shell around :class:`msl_planner.agent_core.MdpAgentCore`. It converts
-messages and publishes; the behaviour (queue, planning, arrival, move → twist)
-lives in the core.
+messages and publishes; the behaviour (queue, planning, watchdog, the sensor
+check, move → twist) lives in the core.
 
 Subscribes (relative names resolve in the robot's namespace, default ``/mdp_agent``):
 
 * ``/map`` (OccupancyGrid, latched): re-plans when it changes;
-* ``/sources/reported`` (SourceReport): targets, first found first served;
+* ``/sources/reported`` (SourceReport): targets; a report stamped s takes effect
+  at the pose stamped >= s + ``REPORT_LAG_S`` (deterministic in lockstep);
 * ``pose`` (PoseWithCovarianceStamped): answered with one ``cmd_vel`` each,
   stamped with the pose's stamp (lockstep), zero when idle;
+* ``gradient`` (GradientReading), with ``verify``: the reading of a pose's stamp is
+  handled with that pose (a pose waits for it at most ``gradient_wait`` wall s);
 * ``particles`` (PoseArray), only with ``action_selection:=qmdp``.
 
-Publishes ``cmd_vel`` (TwistStamped), ``plan`` (nav_msgs/Path, latched) and
-``/sources/confirmed`` (SourceReport) on arrival. It never subscribes to
-ground truth.
+Publishes ``cmd_vel`` (TwistStamped), ``plan`` (nav_msgs/Path, latched),
+``/sources/confirmed`` (status CONFIRMED, at the peak it found) and
+``/sources/rejected`` (status REJECTED or UNREACHABLE, with the reason). It never
+subscribes to ground truth.
 
 Run: ``mdp-agent --ros-args -r __ns:=/mdp_agent -p use_sim_time:=true``
 (parameters: ``config/mdp_agent.yaml``).
@@ -24,21 +28,53 @@ from __future__ import annotations
 
 import math
 import sys
+import time
+from collections import OrderedDict, deque
 
 import numpy as np
 from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Path
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 
-from msl_interfaces.msg import SourceReport
-from msl_planner.agent_core import AgentConfig, MdpAgentCore, StepOutput, Target
+from msl_interfaces.msg import GradientReading, SourceReport
+from msl_planner.agent_core import AgentConfig, Decision, MdpAgentCore, StepOutput, Target
+from msl_planner.targets import Outcome
+from msl_planner.verify import GradientSample
 from msl_runtime import contract as C
 from msl_runtime import params as P
 from msl_runtime.msgconv import grid_from_msg, pose_xyyaw, set_pose
-from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node
+from msl_runtime.ros_common import (
+    Throttle,
+    fast_publisher,
+    from_time_msg,
+    qos,
+    spin_node,
+    stamp_ns,
+)
 
 NODE_NAME = "mdp_agent"
+STATUS = {Outcome.CONFIRMED: SourceReport.STATUS_CONFIRMED,
+          Outcome.REJECTED: SourceReport.STATUS_REJECTED,
+          Outcome.UNREACHABLE: SourceReport.STATUS_UNREACHABLE}
+#: Event keys logged every time (the rest is throttled per key).
+UNTHROTTLED = ("plan", "confirm", "reject", "abandon", "queued", "look", "refine", "stall")
+#: Gradient readings kept by stamp for their poses.
+MAX_READINGS = 64
+
+
+def gradient_sample(msg: GradientReading) -> GradientSample:
+    """The core's reading of a GradientReading; ValueError if the arrays disagree."""
+    rays = np.asarray(msg.concentration, dtype=float)
+    angles = np.asarray(msg.ray_angles, dtype=float)
+    if rays.shape != angles.shape or not np.all(np.isfinite(angles)):
+        raise ValueError(f"{rays.size} concentrations for {angles.size} ray angles")
+    if not (math.isfinite(msg.ray_length) and msg.ray_length > 0):
+        raise ValueError(f"ray_length {msg.ray_length}")
+    noise = float(msg.noise_std) if math.isfinite(msg.noise_std) else 0.0
+    return GradientSample(float(msg.center_concentration), rays, angles, float(msg.ray_length),
+                          noise)
 
 
 class MdpAgentNode(Node):
@@ -52,16 +88,27 @@ class MdpAgentNode(Node):
             or C.MDP_AGENT
         self.core = MdpAgentCore(self.cfg)
         self.throttle = Throttle(self.cfg.throttle_s)
-        self.confirm_seq = 0
+        self.decision_seq = 0
+        self._readings: OrderedDict[int, GradientSample] = OrderedDict()
+        self._poses: deque[tuple[int, PoseWithCovarianceStamped, float]] = deque()
         self.pub_cmd = fast_publisher(self, TwistStamped, C.CMD_VEL.name, C.CMD_VEL.qos)
         self.pub_plan = fast_publisher(self, Path, C.PLAN.name, C.PLAN.qos)
-        self.pub_confirm = fast_publisher(self, SourceReport, C.SOURCES_CONFIRMED.name,
-                                          C.SOURCES_CONFIRMED.qos)
+        self.pub_decision = {
+            Outcome.CONFIRMED: fast_publisher(self, SourceReport, C.SOURCES_CONFIRMED.name,
+                                              C.SOURCES_CONFIRMED.qos),
+            Outcome.REJECTED: fast_publisher(self, SourceReport, C.SOURCES_REJECTED.name,
+                                             C.SOURCES_REJECTED.qos)}
+        self.pub_decision[Outcome.UNREACHABLE] = self.pub_decision[Outcome.REJECTED]
+        sensor = qos(C.sensor_subscription(self.cfg.sensor_qos))
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
         self.create_subscription(SourceReport, C.SOURCES_REPORTED.name, self._on_report,
                                  qos(C.SOURCES_REPORTED.qos))
-        self.create_subscription(PoseWithCovarianceStamped, C.POSE.name, self._on_pose,
-                                 qos(C.POSE.qos))
+        self.create_subscription(PoseWithCovarianceStamped, C.POSE.name, self._on_pose, sensor)
+        if self.cfg.verify:
+            self.create_subscription(GradientReading, C.GRADIENT.name, self._on_gradient,
+                                     sensor)
+            wall = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(max(self.cfg.gradient_wait / 2, 0.01), self._drain, clock=wall)
         if self.cfg.action_selection == "qmdp":
             self.create_subscription(PoseArray, C.PARTICLES.name, self._on_particles,
                                      qos(C.PARTICLES.qos))
@@ -69,14 +116,19 @@ class MdpAgentNode(Node):
             f"MDP agent {self.robot}: confirm radius {self.cfg.confirm_radius} m, thrust1 "
             f"{self.cfg.thrust1} m/s, |w| <= {self.cfg.max_turn_rate:.2f} rad/s, "
             f"{self.cfg.connectivity} moves, p_intended {self.cfg.p_intended}, "
-            f"action selection {self.cfg.action_selection}")
+            f"action selection {self.cfg.action_selection}, order {self.cfg.order}, "
+            f"sensor check {'on' if self.cfg.verify else 'off'}")
 
     # ------------------------------------------------------------ logging
     def _log(self, level: str, key: str, text: str) -> None:
-        if level == "info" and key in ("plan", "confirm"):
+        """Log an event; decisions and plans always, other warnings throttled per key.
+        (rclpy fixes the severity of each call site: one call per severity.)"""
+        if key not in UNTHROTTLED and not self.throttle(key):
+            return
+        if level == "warn":
+            self.get_logger().warning(text)
+        else:
             self.get_logger().info(text)
-        elif self.throttle(key):
-            (self.get_logger().warning if level == "warn" else self.get_logger().info)(text)
 
     # ------------------------------------------------------------ callbacks
     def _on_map(self, msg: OccupancyGrid) -> None:
@@ -97,20 +149,20 @@ class MdpAgentNode(Node):
             self._log("warn", "report_frame",
                       f"ignoring report from {msg.robot!r} in frame {frame!r} (expected map)")
             return
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self._log("warn", "report_nan", f"ignoring report {msg.robot}#{msg.id}: "
+                                            "non-finite position")
+            return
         t = Target(x, y, report_robot=str(msg.robot), report_id=int(msg.id),
                    position_std=float(msg.position_std) if math.isfinite(msg.position_std)
                    else 0.0,
                    concentration=float(msg.concentration) if math.isfinite(msg.concentration)
                    else 0.0,
                    received_s=from_time_msg(msg.header.stamp))
-        status = self.core.offer_report(t)
-        if status == "queued":
-            self.get_logger().info(
-                f"report {msg.robot}#{msg.id} at ({x:.2f}, {y:.2f}) queued "
-                f"({len(self.core.queue)} target(s) to serve)")
-        else:
-            self._log("warn", f"report_{status.split()[0]}",
-                      f"ignoring report {msg.robot}#{msg.id} at ({x:.2f}, {y:.2f}): {status}")
+        if not self.core.receive_report(t):
+            self._log("warn", "report_late",
+                      f"report {t.label} stamped {t.received_s:.2f} s arrived after its lag "
+                      f"({C.REPORT_LAG_S} s): this run is not reproducible")
 
     def _on_particles(self, msg: PoseArray) -> None:
         n = len(msg.poses)
@@ -120,7 +172,38 @@ class MdpAgentNode(Node):
                          dtype=np.float64, count=2 * n).reshape(n, 2)
         self.core.set_particles(xy, from_time_msg(msg.header.stamp))
 
+    def _on_gradient(self, msg: GradientReading) -> None:
+        try:
+            reading = gradient_sample(msg)
+        except ValueError as exc:
+            self._log("warn", "bad_gradient", f"dropping malformed gradient reading: {exc}")
+            return
+        self._readings[stamp_ns(msg.header.stamp)] = reading
+        while len(self._readings) > MAX_READINGS:
+            self._readings.popitem(last=False)
+        self._drain()
+
     def _on_pose(self, msg: PoseWithCovarianceStamped) -> None:
+        self._poses.append((stamp_ns(msg.header.stamp), msg, time.monotonic()))
+        self._drain()
+
+    def _drain(self) -> None:
+        """Answer the waiting poses in order: each with the reading of its stamp, or
+        without it once a newer pose waits or ``gradient_wait`` wall s passed."""
+        now = time.monotonic()
+        while self._poses:
+            st, msg, arrived = self._poses[0]
+            reading = self._readings.pop(st, None) if self.cfg.verify else None
+            if (self.cfg.verify and reading is None and len(self._poses) == 1
+                    and now - arrived < self.cfg.gradient_wait):
+                return
+            self._poses.popleft()
+            if self.cfg.verify and reading is None:
+                self._log("warn", "no_gradient", f"no gradient reading stamped like the pose "
+                                                 f"{st * 1e-9:.2f} s: answering without it")
+            self._step(msg, reading)
+
+    def _step(self, msg: PoseWithCovarianceStamped, reading: GradientSample | None) -> None:
         stamp = msg.header.stamp
         try:
             x, y, yaw = pose_xyyaw(msg.pose.pose)
@@ -129,7 +212,7 @@ class MdpAgentNode(Node):
                           f"pose in frame {msg.header.frame_id!r}, expected map: idling")
                 out = StepOutput()
             else:
-                out = self.core.step(x, y, yaw, from_time_msg(stamp))
+                out = self.core.step(x, y, yaw, from_time_msg(stamp), reading)
         except Exception as exc:  # never leave a tick unanswered
             self._log("warn", "step_error", f"step failed ({exc!r}): idling")
             out = StepOutput()
@@ -141,28 +224,28 @@ class MdpAgentNode(Node):
         self.pub_cmd.publish(cmd)
         for level, key, text in out.events:
             self._log(level, key, text)
-        if out.confirmed is not None:
-            self._publish_confirmation(out.confirmed, stamp)
+        for d in out.decisions:
+            self._publish_decision(d, stamp)
         if out.path is not None:
             self._publish_path(out.path, stamp)
 
     # ------------------------------------------------------------ outputs
-    def _publish_confirmation(self, t: Target, stamp: object) -> None:
+    def _publish_decision(self, d: Decision, stamp: object) -> None:
+        t = d.target
         rep = SourceReport()
         rep.header.stamp = stamp
         rep.header.frame_id = C.MAP_FRAME
+        rep.status = STATUS[d.outcome]
         rep.robot = self.robot
-        rep.id = self.confirm_seq
-        rep.position.x, rep.position.y, rep.position.z = float(t.x), float(t.y), 0.0
+        rep.id = self.decision_seq
+        rep.position.x, rep.position.y, rep.position.z = float(d.x), float(d.y), 0.0
         rep.position_std = float(t.position_std)
-        rep.concentration = float(t.concentration)
+        rep.concentration = float(d.level if math.isfinite(d.level) else t.concentration)
         rep.report_robot = t.report_robot
         rep.report_id = int(t.report_id)
-        self.confirm_seq += 1
-        self.pub_confirm.publish(rep)
-        self.get_logger().info(
-            f"confirmed source at ({t.x:.2f}, {t.y:.2f}) reported by {t.report_robot}"
-            f"#{t.report_id}")
+        rep.reason = d.reason
+        self.decision_seq += 1
+        self.pub_decision[d.outcome].publish(rep)
 
     def _publish_path(self, xy: np.ndarray, stamp: object) -> None:
         path = Path()

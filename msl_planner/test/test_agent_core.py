@@ -1,4 +1,9 @@
-"""Unit tests of the MDP agent's behaviour (msl_planner.agent_core), no ROS graph."""
+"""Unit tests of the MDP agent's driving (msl_planner.agent_core), no ROS graph.
+
+A kinematic simulation of the simulator's rules (no field): these tests turn the
+sensor check off (``verify=False``); tests/test_mdp_agent_verify.py and
+test_agent_verify.py check it with the simulator's field.
+"""
 
 from __future__ import annotations
 
@@ -19,6 +24,7 @@ from msl_planner.agent_core import (
 )
 from msl_planner.errors import ParameterError
 from msl_planner.mdp import parse_ascii_grid
+from msl_planner.targets import OfferResult, Outcome
 from msl_runtime import params as P
 from msl_runtime.grid import GridMap
 
@@ -60,6 +66,7 @@ def _drive(core: MdpAgentCore, grid: GridMap, pose: tuple[float, float, float], 
 
 
 def _core(**kw) -> MdpAgentCore:
+    kw.setdefault("verify", False)
     core = MdpAgentCore(AgentConfig(**kw))
     core.set_map(_grid())
     return core
@@ -68,7 +75,7 @@ def _core(**kw) -> MdpAgentCore:
 def test_report_drives_the_robot_around_the_wall_confirms_once_then_idles() -> None:
     core = _core()
     grid = core.grid
-    assert core.offer_report(Target(9.5, 1.5, "agent_0", 3)) == "queued"
+    assert core.offer_report(Target(9.5, 1.5, "agent_0", 3)) == (OfferResult.QUEUED, "")
     traj, outs = _drive(core, grid, (1.5, 1.5, 0.0), 1500)
     confirmed = [(k, o.confirmed) for k, o in enumerate(outs) if o.confirmed is not None]
     assert len(confirmed) == 1
@@ -117,9 +124,10 @@ def test_two_reports_are_served_in_arrival_order() -> None:
 
 def test_report_inside_a_wall_or_off_the_map_is_ignored() -> None:
     core = _core()
-    assert core.offer_report(Target(5.5, 3.5)) == "inside an obstacle"
-    assert core.offer_report(Target(-1.0, 3.5)) == "outside the map"
-    assert core.offer_report(Target(float("nan"), 3.5)) == "non-finite position"
+    assert core.offer_report(Target(5.5, 3.5)) == (OfferResult.INVALID, "inside an obstacle")
+    assert core.offer_report(Target(-1.0, 3.5)) == (OfferResult.INVALID, "outside the map")
+    assert core.offer_report(Target(float("nan"), 3.5)) == (OfferResult.INVALID,
+                                                            "non-finite position")
     assert len(core.queue) == 0
     _, outs = _drive(core, core.grid, (1.5, 1.5, 0.0), 20)
     assert all(o.v == 0 and o.w == 0 and o.confirmed is None for o in outs)
@@ -127,16 +135,20 @@ def test_report_inside_a_wall_or_off_the_map_is_ignored() -> None:
 
 def test_duplicate_reports_are_merged_with_queued_current_and_confirmed_targets() -> None:
     q = TargetQueue(radius=1.0)
-    assert q.offer(Target(2.0, 2.0, "a", 0)) == "queued"
-    assert q.offer(Target(2.5, 2.5, "b", 0)).startswith("duplicate of a queued")
-    assert q.offer(Target(4.0, 2.0, "c", 0)) == "queued"
+    dup = OfferResult.DUPLICATE
+    assert q.offer(Target(2.0, 2.0, "a", 0)) == (OfferResult.QUEUED, "")
+    assert q.offer(Target(2.5, 2.5, "b", 0)) == (dup, "duplicate of a queued target")
+    assert q.offer(Target(4.0, 2.0, "c", 0))[0] is OfferResult.QUEUED
     assert q.next().report_robot == "a"
-    assert q.offer(Target(2.3, 1.8, "d", 0)).startswith("duplicate of the target being")
+    assert q.offer(Target(2.3, 1.8, "d", 0)) == (dup, "duplicate of the target being served")
     q.confirm_current()
-    assert q.offer(Target(1.6, 2.2, "e", 0)).startswith("duplicate of a confirmed")
+    assert q.offer(Target(1.6, 2.2, "e", 0)) == (dup, "duplicate of a confirmed source")
     assert q.next().report_robot == "c"
-    assert q.offer(Target(3.0, 3.5, "f", 0)) == "queued"  # 1.8 m from a and c: a new source
-    assert len(q) == 2
+    q.close_current(Outcome.REJECTED)
+    assert q.offer(Target(4.5, 2.5, "g", 0)) == (dup, "duplicate of a rejected report")
+    # 1.8 m from a and c: a new source
+    assert q.offer(Target(3.0, 3.5, "f", 0))[0] is OfferResult.QUEUED
+    assert len(q) == 1
 
 
 def test_check_report_without_map_only_rejects_non_finite() -> None:
@@ -146,12 +158,13 @@ def test_check_report_without_map_only_rejects_non_finite() -> None:
 
 def test_report_queued_before_the_map_is_checked_when_served() -> None:
     core = MdpAgentCore(AgentConfig())
-    assert core.offer_report(Target(5.5, 3.5)) == "queued"  # no map yet: cannot tell
+    assert core.offer_report(Target(5.5, 3.5))[0] is OfferResult.QUEUED  # no map: cannot tell
     assert core.step(1.5, 1.5, 0.0, 0.0).v == 0.0  # no map: idle
     core.set_map(_grid())
     out = core.step(1.5, 1.5, 0.0, 0.1)
     assert out.mode == "idle" and len(core.queue) == 0
-    assert any(key == "abandon" for _, key, _ in out.events)
+    assert [(d.outcome, d.reason) for d in out.decisions] == [
+        (Outcome.REJECTED, "goal inside an obstacle")]
 
 
 def test_unreachable_target_is_abandoned_and_the_next_one_served() -> None:
@@ -162,13 +175,16 @@ def test_unreachable_target_is_abandoned_and_the_next_one_served() -> None:
         ......###.
         ..........
     """)
-    core = MdpAgentCore(AgentConfig())
+    core = MdpAgentCore(AgentConfig(verify=False))
     core.set_map(grid)
     core.offer_report(Target(7.5, 2.5, "agent_0", 0))  # enclosed cell
     core.offer_report(Target(2.5, 3.5, "agent_1", 0))
     _, outs = _drive(core, grid, (0.5, 0.5, 0.0), 600)
     assert [o.confirmed.report_robot for o in outs if o.confirmed] == ["agent_1"]
     assert [t.report_robot for t in core.queue.abandoned] == ["agent_0"]
+    dropped = [d for o in outs for d in o.decisions if d.outcome is Outcome.UNREACHABLE]
+    assert [(d.target.report_robot, d.reason) for d in dropped] == [
+        ("agent_0", "no path from the robot's position on the map")]
 
 
 def test_map_change_triggers_a_replan_and_an_unchanged_map_does_not() -> None:
