@@ -25,10 +25,12 @@
     particles_max_age: 1.0
     order: fifo
     verify: true
-    verify_turn: 3.5
+    verify_turn: 1.6
+    verify_approach: 0.4
+    verify_memory: 3.0
     verify_min_ratio: 0.5
     verify_snr: 5.0
-    verify_settle: 0.4
+    verify_settle: 0.6
     verify_max_looks: 4
     verify_search_radius: 3.0
     refine_tolerance: 0.25

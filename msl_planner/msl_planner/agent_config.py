@@ -43,7 +43,11 @@ class AgentConfig:
             pending target with the shortest path from the robot).
         verify: check each target with the own gradient sensor before confirming
             (:mod:`msl_planner.verify`); False confirms on arrival at the report.
-        verify_turn: rad turned in place per look.
+        verify_turn: rad turned in place per look (the rays span ±90°; the readings
+            of the approach cover the rest).
+        verify_approach: m; with ``verify`` the agent drives this close to the report
+            before its first look.
+        verify_memory: s of readings before a look (the approach) that the look uses.
         verify_min_ratio: a peak must read at least this fraction of the report's
             concentration.
         verify_snr: ... and at least this many sensor noise std.
@@ -88,10 +92,12 @@ class AgentConfig:
     particles_max_age: float = 1.0
     order: str = "fifo"
     verify: bool = True
-    verify_turn: float = 3.5
+    verify_turn: float = 1.6
+    verify_approach: float = 0.4
+    verify_memory: float = 3.0
     verify_min_ratio: float = 0.5
     verify_snr: float = 5.0
-    verify_settle: float = 0.4
+    verify_settle: float = 0.6
     verify_max_looks: int = 4
     verify_search_radius: float = 3.0
     refine_tolerance: float = 0.25
@@ -108,11 +114,12 @@ class AgentConfig:
         """Raise :class:`ParameterError` naming the first bad field."""
         positive = ("confirm_radius", "thrust1", "turn_step", "dt", "heading_gain", "tol",
                     "throttle_s", "turn_in_place", "verify_turn", "verify_settle",
-                    "verify_search_radius", "refine_tolerance", "stall_time")
+                    "verify_approach", "verify_search_radius", "refine_tolerance", "stall_time")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ParameterError(name, f"must be > 0, got {getattr(self, name)!r}")
         nonneg = ("boost_distance", "particles_max_age", "living_cost", "verify_min_ratio",
+                  "verify_memory",
                   "verify_snr", "stall_progress", "block_ahead", "backup_time", "gradient_wait")
         for name in nonneg:
             if not getattr(self, name) >= 0:

@@ -35,6 +35,7 @@ and ``/sources/rejected``. Pure numpy; no rclpy.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field, replace
 from enum import Enum
 
@@ -164,6 +165,8 @@ class MdpAgentCore:
         self.blocked: set[tuple[int, int]] = set()  # (row, col), for the current target
         self._backup_left = 0
         self.decisions: list[Decision] = []
+        #: (t, x, y, yaw, reading) of the last ``verify_memory`` s, for the next look
+        self._recent: deque[tuple[float, float, float, float, GradientSample]] = deque()
 
     # ------------------------------------------------------------ inputs
     def set_map(self, grid: GridMap) -> bool:
@@ -219,6 +222,7 @@ class MdpAgentCore:
         self.blocked = set()
         self._backup_left = 0
         self.watchdog.reset()
+        self._recent.clear()
 
     def _release_reports(self, out: StepOutput, t: float) -> None:
         for target in self.inbox.due(t):
@@ -254,7 +258,9 @@ class MdpAgentCore:
                 self._reset_target()
                 return None
             if self.goal is None:
-                self.goal, self.goal_tol = (target.x, target.y), self.cfg.confirm_radius
+                self.goal = (target.x, target.y)
+                self.goal_tol = self.cfg.verify_approach if self.cfg.verify \
+                    else self.cfg.confirm_radius
                 self.phase = Phase.DRIVE
             p = self.plan
             if p is not None and p.target is target and p.map_version == self.map_version \
@@ -359,6 +365,7 @@ class MdpAgentCore:
         if self.phase is Phase.LOOK and self.queue.current is not None:
             self._look_step(out, x, y, yaw, reading)
             return
+        self._remember(x, y, yaw, t, reading)
         plan = self._ensure_plan(out, x, y)
         if plan is None:
             if self._path_key != ("idle",):
@@ -374,11 +381,24 @@ class MdpAgentCore:
                              "arrived (not verified: verify is off)")
                 return
             self.phase, self.look = Phase.LOOK, Look()
+            for _, rx, ry, ryaw, rd in self._recent:
+                self.look.seed(rx, ry, ryaw, rd)
+            self._recent.clear()
             out.events.append(("info", "look", f"looking for the source of "
                                f"{plan.target.label} at ({x:.2f}, {y:.2f})"))
             self._look_step(out, x, y, yaw, reading)
             return
         self._drive(out, plan, x, y, yaw, t)
+
+    def _remember(self, x: float, y: float, yaw: float, t: float,
+                  reading: GradientSample | None) -> None:
+        """Keep the readings of the last ``verify_memory`` s (the approach of a look)."""
+        if not self.cfg.verify or self.queue.current is None:
+            return
+        if reading is not None:
+            self._recent.append((t, x, y, yaw, reading))
+        while self._recent and self._recent[0][0] < t - self.cfg.verify_memory - 1e-9:
+            self._recent.popleft()
 
     def _look_step(self, out: StepOutput, x: float, y: float, yaw: float,
                    reading: GradientSample | None) -> None:

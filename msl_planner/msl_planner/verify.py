@@ -8,11 +8,12 @@ within ``confirm_radius`` of the *confirmed position*, so the agent must find th
 peak itself before it confirms.
 
 On arrival the agent takes a *look*: it turns in place through ``verify_turn``
-rad (its rays span ±90°, so about π sees every direction at ``ray_length``) and
-collects every reading: the centre sensor at its position and the ray ends
-around it. :func:`fit_quadratic` fits ``c(p) ≈ a + gᵀd + ½ dᵀHd`` (d = p − p₀)
-to them by least squares; noise averages out over the ~6 × 30 samples. Then
-:func:`judge` decides:
+rad and collects every reading: the centre sensor at its position and the ray
+ends around it (the rays span ±90°; the readings of the last seconds of the
+approach cover what lies behind). :func:`fit_quadratic` fits
+``c(p) ≈ a + gᵀd + ½ dᵀHd`` (d = p − p₀) to the samples within 1.5 ray lengths by
+least squares; noise averages out over the ~100 samples. Then :func:`judge`
+decides:
 
 * **refine**: the peak (the stationary point of a negative-definite H) is more
   than ``settle`` m from the look position, or outside the fitted disk, or the
@@ -144,40 +145,61 @@ def fit_quadratic(points: np.ndarray, values: np.ndarray, origin: np.ndarray,
 
 
 class Look:
-    """The samples of one look (turning in place), accumulated tick by tick."""
+    """The samples of one look, accumulated tick by tick.
 
-    def __init__(self) -> None:
+    The look's own readings (turning in place) are added with :meth:`add`; readings
+    taken on the way in (the last seconds of the approach) with :meth:`seed`. The
+    fit uses every sample within ``radius_factor`` ray lengths of the look position
+    (the mean robot position during the look).
+    """
+
+    def __init__(self, radius_factor: float = 1.5) -> None:
+        self.radius_factor = float(radius_factor)
+        self.ray_length = 0.0
         self._pts: list[np.ndarray] = []
         self._vals: list[np.ndarray] = []
         self._centres: list[tuple[float, float, float]] = []  # x, y, centre reading
         self.noise_std = 0.0
         self.ticks = 0
 
-    def add(self, x: float, y: float, yaw: float, reading: GradientSample | None) -> None:
-        """Account the reading taken at pose (x m, y m, yaw rad); None = no reading."""
-        self.ticks += 1
-        if reading is None:
-            return
-        pts, vals = sample_points(x, y, yaw, reading)
-        self._pts.append(pts)
-        self._vals.append(vals)
-        self._centres.append((x, y, float(reading.center)))
+    def _noise(self, reading: GradientSample) -> None:
+        self.ray_length = max(self.ray_length, float(reading.ray_length))
         if math.isfinite(reading.noise_std) and reading.noise_std > 0:
             self.noise_std = max(self.noise_std, float(reading.noise_std))
 
+    def seed(self, x: float, y: float, yaw: float, reading: GradientSample) -> None:
+        """Account a reading taken before the look (at pose x m, y m, yaw rad)."""
+        pts, vals = sample_points(x, y, yaw, reading)
+        self._pts.append(pts)
+        self._vals.append(vals)
+        self._noise(reading)
+
+    def add(self, x: float, y: float, yaw: float, reading: GradientSample | None) -> None:
+        """Account one tick of the look with its reading at pose (x m, y m, yaw rad);
+        None = no reading this tick."""
+        self.ticks += 1
+        if reading is None:
+            return
+        self.seed(x, y, yaw, reading)
+        self._centres.append((x, y, float(reading.center)))
+
     @property
     def readings(self) -> int:
-        """Readings accounted (ticks with a reading)."""
+        """Readings of the look itself (ticks with a reading)."""
         return len(self._centres)
 
     def fit(self) -> PeakFit | None:
-        """The quadratic fit of every sample so far (None: too few or degenerate)."""
+        """The quadratic fit of the samples near the look position (None: too few or
+        degenerate)."""
         if not self._centres:
             return None
         cen = np.asarray(self._centres)
         origin = cen[:, :2].mean(axis=0)
         cv = cen[:, 2][np.isfinite(cen[:, 2])]
-        return fit_quadratic(np.vstack(self._pts), np.concatenate(self._vals), origin,
+        pts, vals = np.vstack(self._pts), np.concatenate(self._vals)
+        radius = self.radius_factor * self.ray_length
+        near = np.hypot(pts[:, 0] - origin[0], pts[:, 1] - origin[1]) <= radius + 1e-9
+        return fit_quadratic(pts[near], vals[near], origin,
                              float(cv.mean()) if cv.size else math.nan)
 
 
@@ -206,7 +228,7 @@ class VerifyParams(NamedTuple):
 
     min_ratio: float = 0.5
     snr: float = 5.0
-    settle: float = 0.4
+    settle: float = 0.6
     max_looks: int = 4
     search_radius: float = 3.0
     confirm_radius: float = 1.0
