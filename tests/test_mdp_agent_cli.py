@@ -40,3 +40,21 @@ def test_parameter_file_with_unknown_key_exits_2(ros_env, tmp_path: Path) -> Non
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert "confirm_radiu" in res.stderr and "unknown parameter" in res.stderr
+
+
+def test_outcome_statuses_are_the_message_constants() -> None:
+    from msl_interfaces.msg import SourceReport
+    from msl_planner.targets import STATUS_OF, Outcome
+
+    assert STATUS_OF == {Outcome.CONFIRMED: SourceReport.STATUS_CONFIRMED,
+                         Outcome.REJECTED: SourceReport.STATUS_REJECTED,
+                         Outcome.UNREACHABLE: SourceReport.STATUS_UNREACHABLE}
+
+
+def test_unreadable_resume_file_exits_2_naming_the_field(ros_env, tmp_path: Path) -> None:
+    bad = tmp_path / "resume.json"
+    bad.write_text("{not json")
+    res = subprocess.run(["mdp-agent", "--ros-args", "-p", f"resume_file:={bad}"],
+                         env=ros_env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "resume_file" in res.stderr

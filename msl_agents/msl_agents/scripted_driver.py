@@ -81,6 +81,9 @@ class ScriptedDriver(Node):
         self.detectors = {r: PeakDetector(self.cfg.report_threshold, 0.1,
                                           self.cfg.report_separation) for r in self.cfg.robots}
         self.last_gradient: dict[str, tuple[int, float, float]] = {}
+        self.last_pose: dict[str, tuple[int, float, float, object]] = {}  # stamp ns, x, y, stamp
+        self.fed: dict[str, int] = {}  # stamp ns of the last reading fed to the detector
+        self.last_cmd: dict[str, TwistStamped] = {}  # the last answer per robot
         self.report_ids = dict.fromkeys(self.cfg.robots, 0)
         self.pub_report = (self.create_publisher(SourceReport, C.SOURCES_REPORTED.name,
                                                  qos(C.SOURCES_REPORTED.qos))
@@ -129,17 +132,21 @@ class ScriptedDriver(Node):
         rays = rays[np.isfinite(rays)]
         self.last_gradient[robot] = (stamp_ns(msg.header.stamp), float(msg.center_concentration),
                                      float(rays.max()) if rays.size else -math.inf)
+        self._maybe_report(robot)
 
-    def _maybe_report(self, robot: str, x: float, y: float, msg: PoseWithCovarianceStamped) -> None:
-        """Feed the centre reading taken at this pose's stamp to the peak detector."""
-        last = self.last_gradient.get(robot)
-        if last is None or last[0] != stamp_ns(msg.header.stamp):
+    def _maybe_report(self, robot: str) -> None:
+        """Feed the reading and the pose of one stamp to the peak detector, once, whichever
+        of the two arrived last (their arrival order differs from run to run)."""
+        last, pose = self.last_gradient.get(robot), self.last_pose.get(robot)
+        if last is None or pose is None or last[0] != pose[0] or pose[0] == self.fed.get(robot):
             return
+        self.fed[robot] = pose[0]
+        _, x, y, stamp = pose
         hit = self.detectors[robot].update(x, y, last[1], last[2])
         if hit is None:
             return
         rep = SourceReport()
-        rep.header.stamp = msg.header.stamp
+        rep.header.stamp = stamp
         rep.header.frame_id = C.MAP_FRAME
         rep.robot = robot or self.get_namespace().strip("/")
         rep.id = self.report_ids[robot]
@@ -152,6 +159,12 @@ class ScriptedDriver(Node):
                                f"concentration {hit[2]:.2f}")
 
     def _on_pose(self, robot: str, i: int, msg: PoseWithCovarianceStamped) -> None:
+        last = self.last_cmd.get(robot)
+        st, last_st = stamp_ns(msg.header.stamp), stamp_ns(last.header.stamp) if last else -1
+        if last_st - 1_000_000_000 < st <= last_st:  # (> 1 s back: a replay restarted)
+            if st == last_st:  # the same pose sent again (the simulator's first tick):
+                self.pubs[robot].publish(last)  # the same answer, without acting twice
+            return
         x, y, yaw = pose_xyyaw(msg.pose.pose)
         v = w = 0.0
         if not all(math.isfinite(a) for a in (x, y, yaw)):
@@ -160,13 +173,15 @@ class ScriptedDriver(Node):
         elif self.followers.get(robot) is not None:
             v, w = self.followers[robot].command(x, y, yaw)
             if self.pub_report is not None:
-                self._maybe_report(robot, x, y, msg)
+                self.last_pose[robot] = (stamp_ns(msg.header.stamp), x, y, msg.header.stamp)
+                self._maybe_report(robot)
         out = TwistStamped()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = C.base_frame(robot) if robot else "base_link"
         out.twist.linear.x = float(v)
         out.twist.angular.z = float(w)
         self.pubs[robot].publish(out)
+        self.last_cmd[robot] = out
 
 
 def main(args: list[str] | None = None) -> int:

@@ -41,4 +41,5 @@
     backup_time: 1.0
     gradient_wait: 0.25
     sensor_qos: best_effort
+    resume_file: ''
     throttle_s: 2.0

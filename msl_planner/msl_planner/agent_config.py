@@ -68,6 +68,8 @@ class AgentConfig:
         sensor_qos: ``best_effort`` (accepts both kinds of publishers) or
             ``reliable`` (lockstep: a lost reading would stall a tick) for the
             pose and gradient subscriptions.
+        resume_file: a JSON file with the decisions and reports of an earlier run
+            (written by msl-mission when it restarts the agent); "" = a fresh start.
         throttle_s: wall s between repeated warnings of one kind.
     """
 
@@ -108,6 +110,7 @@ class AgentConfig:
     backup_time: float = 1.0
     gradient_wait: float = 0.25
     sensor_qos: str = "best_effort"
+    resume_file: str = ""
     throttle_s: float = 2.0
 
     def validate(self) -> None:

@@ -42,7 +42,7 @@ from enum import Enum
 import numpy as np
 
 from msl_planner.agent_config import AgentConfig
-from msl_planner.planning import GridPlanner, PathLengths, Plan, check_report
+from msl_planner.planning import GridPlanner, PathLengths, Plan, check_report, nearest_free_point
 from msl_planner.targets import OfferResult, Outcome, ReportInbox, Target, TargetQueue
 from msl_planner.verify import GradientSample, Look, Verdict, VerdictKind, judge
 from msl_planner.watchdog import ProgressWatchdog
@@ -190,6 +190,24 @@ class MdpAgentCore:
         """Hold a report until the pose stamped ``target.received_s + REPORT_LAG_S``;
         False when it arrived after that (late: the run is not reproducible)."""
         return self.inbox.add(target)
+
+    def resume(self, closed: list[tuple[Outcome, Target]], reports: list[Target]) -> int:
+        """Restore the state of an earlier run of the agent (after a restart).
+
+        ``closed``: its decisions (outcome, target at the decided position, with the
+        report's robot and id); ``reports``: every report seen so far. Decided
+        reports are skipped, the rest is queued at once (no lag: they are old) in
+        (stamp, robot, id) order, duplicates merged. Returns the number queued.
+        """
+        decided = set()
+        for outcome, t in closed:
+            self.queue.closed[outcome].append(t)
+            decided.add((t.report_robot, t.report_id))
+        queued = 0
+        for r in sorted(reports, key=lambda r: (r.received_s, r.report_robot, r.report_id)):
+            if (r.report_robot, r.report_id) not in decided:
+                queued += self.offer_report(r)[0] is OfferResult.QUEUED
+        return queued
 
     def set_particles(self, xy: np.ndarray, t: float) -> None:
         """The latest particle cloud, (N, 2) m, stamped ``t`` s."""
@@ -423,8 +441,12 @@ class MdpAgentCore:
             out.events.append(("info", "refine", f"{target.label}: {verdict.reason}: "
                                f"moving to ({verdict.x:.2f}, {verdict.y:.2f})"))
             return
-        outcome = Outcome.CONFIRMED if verdict.kind is VerdictKind.CONFIRM else Outcome.REJECTED
-        self._decide(out, outcome, verdict.x, verdict.y, verdict.reason, verdict.level)
+        if verdict.kind is VerdictKind.CONFIRM:
+            x_c, y_c = nearest_free_point(self.grid, verdict.x, verdict.y)
+            self._decide(out, Outcome.CONFIRMED, x_c, y_c, verdict.reason, verdict.level)
+        else:
+            self._decide(out, Outcome.REJECTED, verdict.x, verdict.y, verdict.reason,
+                         verdict.level)
 
     def _refinement(self, verdict: Verdict, x: float, y: float, target: Target,
                     noise: float) -> Verdict:

@@ -40,7 +40,7 @@ from rclpy.node import Node
 
 from msl_interfaces.msg import GradientReading, SourceReport
 from msl_planner.agent_core import AgentConfig, Decision, MdpAgentCore, StepOutput, Target
-from msl_planner.targets import Outcome
+from msl_planner.targets import STATUS_OF, Outcome, load_resume
 from msl_planner.verify import GradientSample
 from msl_runtime import contract as C
 from msl_runtime import params as P
@@ -55,11 +55,12 @@ from msl_runtime.ros_common import (
 )
 
 NODE_NAME = "mdp_agent"
-STATUS = {Outcome.CONFIRMED: SourceReport.STATUS_CONFIRMED,
-          Outcome.REJECTED: SourceReport.STATUS_REJECTED,
-          Outcome.UNREACHABLE: SourceReport.STATUS_UNREACHABLE}
+#: SourceReport.status of each outcome (tests/test_mdp_agent_cli.py checks the constants)
+STATUS = STATUS_OF
 #: Event keys logged every time (the rest is throttled per key).
 UNTHROTTLED = ("plan", "confirm", "reject", "abandon", "queued", "look", "refine", "stall")
+#: A pose stamped this much before the last one means time restarted (a replay loop).
+REPLAY_JUMP_NS = 1_000_000_000
 #: Gradient readings kept by stamp for their poses.
 MAX_READINGS = 64
 
@@ -89,8 +90,16 @@ class MdpAgentNode(Node):
         self.core = MdpAgentCore(self.cfg)
         self.throttle = Throttle(self.cfg.throttle_s)
         self.decision_seq = 0
+        if self.cfg.resume_file:
+            self.decision_seq, closed, reports = load_resume(self.cfg.resume_file)
+            queued = self.core.resume(closed, reports)
+            self.get_logger().info(
+                f"resumed from {self.cfg.resume_file}: {len(closed)} decision(s), "
+                f"{len(reports)} report(s), {queued} target(s) queued, next id "
+                f"{self.decision_seq}")
         self._readings: OrderedDict[int, GradientSample] = OrderedDict()
         self._poses: deque[tuple[int, PoseWithCovarianceStamped, float]] = deque()
+        self._last_cmd: TwistStamped | None = None
         self.pub_cmd = fast_publisher(self, TwistStamped, C.CMD_VEL.name, C.CMD_VEL.qos)
         self.pub_plan = fast_publisher(self, Path, C.PLAN.name, C.PLAN.qos)
         self.pub_decision = {
@@ -205,6 +214,14 @@ class MdpAgentNode(Node):
 
     def _step(self, msg: PoseWithCovarianceStamped, reading: GradientSample | None) -> None:
         stamp = msg.header.stamp
+        st = stamp_ns(stamp)
+        last = stamp_ns(self._last_cmd.header.stamp) if self._last_cmd is not None else -1
+        if last - REPLAY_JUMP_NS < st <= last:
+            # a pose sent again (the simulator re-sends its first tick until every robot
+            # answered): answer with the same command, do not act twice
+            if st == last:
+                self.pub_cmd.publish(self._last_cmd)
+            return
         try:
             x, y, yaw = pose_xyyaw(msg.pose.pose)
             if msg.header.frame_id not in ("", C.MAP_FRAME):
@@ -221,11 +238,12 @@ class MdpAgentNode(Node):
         cmd.header.frame_id = C.base_frame(self.robot)
         cmd.twist.linear.x = float(out.v)
         cmd.twist.angular.z = float(out.w)
+        for d in out.decisions:  # before the command: the simulator gets them first
+            self._publish_decision(d, stamp)
         self.pub_cmd.publish(cmd)
+        self._last_cmd = cmd
         for level, key, text in out.events:
             self._log(level, key, text)
-        for d in out.decisions:
-            self._publish_decision(d, stamp)
         if out.path is not None:
             self._publish_path(out.path, stamp)
 

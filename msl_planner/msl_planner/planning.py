@@ -221,3 +221,25 @@ class PathLengths:
             c = self.grid.cell_at(px, py)
             out.append(math.inf if c is None else float(dist[c[1] * cols + c[0]]))
         return out
+
+
+def nearest_free_point(grid: GridMap, x: float, y: float, margin: float = 0.05,
+                       search: float = 3.0) -> tuple[float, float]:
+    """(x, y) itself if it lies in a free cell, else the nearest point (m) of the nearest
+    free cell within ``search`` m, ``margin`` m inside it (a peak estimate that a wall cut
+    in half can land inside the wall; the source is in free space)."""
+    cell = grid.cell_at(x, y)
+    if cell is not None and not grid.grid[cell[1], cell[0]]:
+        return x, y
+    free = np.flatnonzero(~grid.grid.ravel())
+    rows, cols = np.divmod(free, grid.cols)
+    res = grid.resolution
+    lo_x = grid.origin_x + cols * res
+    lo_y = grid.origin_y + rows * res
+    px = np.clip(x, lo_x + margin, lo_x + res - margin)
+    py = np.clip(y, lo_y + margin, lo_y + res - margin)
+    d = np.hypot(px - x, py - y)
+    i = int(np.argmin(d))
+    if d[i] > search:
+        return x, y
+    return float(px[i]), float(py[i])

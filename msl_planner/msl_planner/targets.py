@@ -190,3 +190,43 @@ class TargetQueue:
 
     def __len__(self) -> int:
         return len(self.pending) + (self.current is not None)
+
+
+#: ``SourceReport.status`` values of the outcomes (the message's constants).
+STATUS_OF = {Outcome.CONFIRMED: 1, Outcome.REJECTED: 2, Outcome.UNREACHABLE: 3}
+
+
+def load_resume(path: str) -> tuple[int, list[tuple[Outcome, Target]], list[Target]]:
+    """Read a resume file (``msl-mission`` writes it when it restarts the agent).
+
+    JSON ``{"next_id": int, "decisions": [row, ...], "reports": [row, ...]}``; a row
+    has ``status`` (SourceReport status), ``robot``, ``id``, ``x``, ``y``,
+    ``position_std``, ``concentration``, ``report_robot``, ``report_id``, ``stamp_s``.
+
+    Returns:
+        (the next decision id, the decisions as (outcome, target at the decided
+        position), the reports as targets).
+
+    Raises:
+        ParameterError: ``resume_file`` unreadable or malformed.
+    """
+    import json
+
+    from msl_planner.errors import ParameterError
+
+    outcome_of = {v: k for k, v in STATUS_OF.items()}
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+        next_id = int(data.get("next_id", 0))
+        closed = [(outcome_of[int(d["status"])],
+                   Target(float(d["x"]), float(d["y"]), str(d["report_robot"]),
+                          int(d["report_id"]), float(d["position_std"]),
+                          float(d["concentration"]), float(d["stamp_s"])))
+                  for d in data.get("decisions", [])]
+        reports = [Target(float(r["x"]), float(r["y"]), str(r["robot"]), int(r["id"]),
+                          float(r["position_std"]), float(r["concentration"]),
+                          float(r["stamp_s"])) for r in data.get("reports", [])]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ParameterError("resume_file", f"cannot read {path!r}: {exc!r}") from None
+    return next_id, closed, reports

@@ -12,8 +12,10 @@ rad and collects every reading: the centre sensor at its position and the ray
 ends around it (the rays span ±90°; the readings of the last seconds of the
 approach cover what lies behind). :func:`fit_quadratic` fits
 ``c(p) ≈ a + gᵀd + ½ dᵀHd`` (d = p − p₀) to the samples within 1.5 ray lengths by
-least squares; noise averages out over the ~100 samples. Then :func:`judge`
-decides:
+least squares; noise averages out over the ~100 samples. The peak is taken from
+a second fit to log c (exact for a Gaussian plume; the strongest samples weigh
+most), the rest (gradient, whether the centre is a maximum) from the first. Then
+:func:`judge` decides:
 
 * **refine**: the peak (the stationary point of a negative-definite H) is more
   than ``settle`` m from the look position, or outside the fitted disk, or the
@@ -111,26 +113,40 @@ class PeakFit(NamedTuple):
 
 
 def fit_quadratic(points: np.ndarray, values: np.ndarray, origin: np.ndarray,
-                  center_mean: float = math.nan) -> PeakFit | None:
+                  center_mean: float = math.nan, log: bool = False,
+                  noise_std: float = 0.0) -> PeakFit | None:
     """Least-squares quadratic ``a + gᵀd + ½ dᵀHd`` through (points (N, 2), values (N,)).
 
-    Returns None with fewer than 6 samples or a rank-deficient design (e.g. all on
-    one line).
+    With ``log`` the quadratic is fitted to log(value) instead (exact for a Gaussian
+    plume, close to the peak for the others), on the samples above a tenth of the
+    largest one and above 3 × ``noise_std``, each weighted by value² (the variance
+    of log c is about noise² / c²); ``value``, ``gradient`` and ``hessian`` then
+    describe log c, ``peak_value`` is back in concentration units. Returns None
+    with fewer than 6 (usable) samples or a rank-deficient design (e.g. all on a line).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     c = np.asarray(values, dtype=float).ravel()
     o = np.asarray(origin, dtype=float)
     if c.size < 6:
         return None
+    c_max = float(c.max())
+    w = np.ones(c.size)
+    y = c
+    if log:
+        keep = c >= max(0.1 * c_max, 3.0 * noise_std, 1e-12)
+        pts, c = pts[keep], c[keep]
+        if c.size < 6:
+            return None
+        y, w = np.log(c), c / c.max()
     d = pts - o
     scale = max(float(np.max(np.hypot(d[:, 0], d[:, 1]))), 1e-6)
     u = d / scale  # conditioning: fit in units of the disk radius
     A = np.column_stack([np.ones(c.size), u[:, 0], u[:, 1], u[:, 0] ** 2, u[:, 0] * u[:, 1],
                          u[:, 1] ** 2])
-    coef, _, rank, _ = np.linalg.lstsq(A, c, rcond=None)
+    coef, _, rank, _ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
     if rank < 6:
         return None
-    resid = c - A @ coef
+    resid = c - (np.exp(A @ coef) if log else A @ coef)
     g = coef[1:3] / scale
     H = np.array([[2.0 * coef[3], coef[4]], [coef[4], 2.0 * coef[5]]]) / scale ** 2
     peak, peak_value = None, float(coef[0])
@@ -138,9 +154,11 @@ def fit_quadratic(points: np.ndarray, values: np.ndarray, origin: np.ndarray,
         step = -np.linalg.solve(H, g)
         peak = o + step
         peak_value = float(coef[0] + 0.5 * g @ step)
+    if log:
+        peak_value = float(np.exp(peak_value))
     dof = max(c.size - 6, 1)
     return PeakFit(o, float(coef[0]), g, H, peak, peak_value,
-                   float(math.sqrt(float(resid @ resid) / dof)), int(c.size), float(c.max()),
+                   float(math.sqrt(float(resid @ resid) / dof)), int(c.size), c_max,
                    float(center_mean), scale)
 
 
@@ -153,8 +171,9 @@ class Look:
     (the mean robot position during the look).
     """
 
-    def __init__(self, radius_factor: float = 1.5) -> None:
+    def __init__(self, radius_factor: float = 1.5, log_peak: bool = True) -> None:
         self.radius_factor = float(radius_factor)
+        self.log_peak = log_peak
         self.ray_length = 0.0
         self._pts: list[np.ndarray] = []
         self._vals: list[np.ndarray] = []
@@ -199,8 +218,16 @@ class Look:
         pts, vals = np.vstack(self._pts), np.concatenate(self._vals)
         radius = self.radius_factor * self.ray_length
         near = np.hypot(pts[:, 0] - origin[0], pts[:, 1] - origin[1]) <= radius + 1e-9
-        return fit_quadratic(pts[near], vals[near], origin,
-                             float(cv.mean()) if cv.size else math.nan)
+        centre = float(cv.mean()) if cv.size else math.nan
+        fit = fit_quadratic(pts[near], vals[near], origin, centre)
+        if fit is None or not self.log_peak:
+            return fit
+        lg = fit_quadratic(pts[near], vals[near], origin, centre, log=True,
+                           noise_std=self.noise_std)
+        if lg is None or lg.peak is None:
+            return fit
+        # the peak of log c: exact for a Gaussian plume, and the top samples weigh most
+        return fit._replace(peak=lg.peak, peak_value=lg.peak_value)
 
 
 class VerdictKind(str, Enum):

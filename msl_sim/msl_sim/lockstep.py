@@ -5,7 +5,8 @@ describes. At tick k the simulator opens the tick (``open(t_ns)``) and
 publishes readings stamped t_k; every controller answers with a ``cmd_vel``
 stamped t_k (:meth:`LockstepGate.offer`); the simulator closes the tick
 (:meth:`LockstepGate.close`) when no live robot is still awaited
-(:meth:`LockstepGate.waiting`) or when its wall-clock timeout passed. Closing
+(:meth:`LockstepGate.waiting`; all of them when all are lost) or when its
+wall-clock timeout passed. Closing
 returns the commands to execute (missing answers are zero) and the robots that
 became lost: a robot that missed ``lost_after`` ticks in a row is no longer
 waited for, until it answers again.
@@ -23,6 +24,8 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
+from collections.abc import Callable
 from enum import Enum
 from typing import Generic, NamedTuple, TypeVar
 
@@ -97,10 +100,15 @@ class LockstepGate:
     def waiting(self) -> np.ndarray:
         """(R,) bool: live robots whose answer to the open tick is still missing.
 
-        Always all False in realtime mode.
+        When every robot is lost (e.g. the localization node that serves them all
+        died), all of them are awaited again: each tick then waits its timeout, so
+        sim time does not run away while nobody can act. Always all False in
+        realtime mode.
         """
         if not self.lockstep:
             return np.zeros(self.n, dtype=bool)
+        if self.lost.all():
+            return ~self.answered
         return ~self.answered & ~self.lost
 
     def close(self) -> TickClose:
@@ -116,6 +124,53 @@ class LockstepGate:
         self.answered[:] = False
         self.cmds[:] = 0.0
         return TickClose(cmds, missing, [int(r) for r in newly])
+
+
+def await_answers(gate: LockstepGate, spin: Callable[[float], None], send: Callable[[], None],
+                  wait_s: float, resend_s: float = math.inf,
+                  clock: Callable[[], float] = time.monotonic) -> bool:
+    """Wait for the answers to the open tick.
+
+    Calls ``spin(timeout_s)`` (the executor, which delivers the commands to the gate)
+    until no robot is awaited (returns True) or ``wait_s`` wall s passed (False), and
+    ``send()`` (re-publish the tick's readings) every ``resend_s`` s. The simulator
+    re-sends its first tick until every robot answered it: a node that started late
+    (or had no map yet) then sees the same first reading as in any other run.
+    """
+    now = clock()
+    deadline, resend = now + wait_s, now + resend_s
+    while gate.waiting().any():
+        if now >= deadline:
+            return False
+        if now >= resend:
+            send()
+            resend = now + resend_s
+        spin(max(min(deadline, resend) - now, 0.0))
+        now = clock()
+    return True
+
+
+def run_lockstep(gate: LockstepGate, executor: object, publish: Callable[[], None],
+                 send: Callable[[], None], advance: Callable[[], None], ok: Callable[[], bool],
+                 timeout_s: float, start_timeout_s: float,
+                 on_timeout: Callable[[], None]) -> None:
+    """The simulator's lockstep loop, while ``ok()``: ``publish()`` opens a tick and sends
+    its readings, :func:`await_answers` spins ``executor`` (``spin_once(timeout_sec=)``)
+    until the commands are in (the first tick up to ``start_timeout_s`` with re-sends
+    every 0.5 s, later ones ``timeout_s``; ``on_timeout()`` when a tick closes without
+    them), ``advance()`` steps the world."""
+
+    def spin(t: float) -> None:
+        executor.spin_once(timeout_sec=t)
+
+    first = True
+    while ok():
+        publish()
+        if not await_answers(gate, spin, send, start_timeout_s if first else timeout_s,
+                             0.5 if first else math.inf):
+            on_timeout()
+        first = False
+        advance()
 
 
 class StampedEvents(Generic[T]):

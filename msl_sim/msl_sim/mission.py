@@ -1,16 +1,26 @@
-"""``msl-mission``: bring up a whole mission, record it, print its summary.
+"""``msl-mission``: bring up a whole mission, keep it alive, record it, print its summary.
 
 There is no ``ros2 launch`` among the PyPI wheels, so this is the project's
-launcher: it validates the scenario, starts the recorder, the simulator and
-one controller per robot as separate processes on one ROS domain (loopback
-only), waits for the simulator to finish the mission, stops everything in
-order (so the bag and the report are complete) and prints a summary.
+launcher: it validates the scenario, starts the recorder, the simulator, the
+localization node (``--localization pf``), one search agent per robot
+(``search-agent``; one for the team with a team-coupled strategy) and the MDP
+agent as separate processes on one ROS domain (loopback only), waits for the
+simulator to finish the mission, stops everything in order (so the bag and the
+report are complete) and prints a summary.
 
-Output (default ``bags/<scenario>-<UTC stamp>/``)::
+Respawn (on by default, ``--no-respawn``): like launch's ``respawn=True``, a node
+that dies is started again (:mod:`msl_sim.supervise`); a respawned localization
+node is re-initialised from the last poses it published, a respawned MDP agent
+gets its decisions and the reports back, a respawned recorder writes the next
+file of the same bag. ``report.json`` lists the restarts.
 
-    bag/            rosbag2 directory: metadata.yaml + bag_0.mcap
-    report.json     the referee's mission report (+ mission.png)
+Output (default ``bags/<scenario>-<UTC stamp>/``; an existing non-empty directory
+is refused unless ``--overwrite``)::
+
+    bag/            rosbag2 directory: metadata.yaml + bag_0.mcap (...)
+    report.json     the referee's mission report (+ mission.png), restarts, strategy
     logs/           one log file per process
+    processes.json  pid of every process
 """
 
 from __future__ import annotations
@@ -23,23 +33,17 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
+from msl_runtime import contract as C
 from msl_sim.domains import DomainClaim, claim_domain
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError
 from msl_sim.scenario import Scenario, find_scenario, load_scenario
+from msl_sim.supervise import ProcSpec, Supervisor
 
-
-@dataclass
-class ProcSpec:
-    """One process of the mission."""
-
-    name: str
-    cmd: list[str]
-    essential: bool = False  # the mission ends when this one exits
-    stop_order: int = 1  # lower stops first
-    proc: subprocess.Popen | None = field(default=None, repr=False)
+#: Entries of a mission directory that ``--overwrite`` removes.
+OUTPUTS = ("bag", "report.json", "mission.png", "logs", "state", "processes.json")
 
 
 def ros_args(params: dict[str, object], ns: str | None = None) -> list[str]:
@@ -62,85 +66,188 @@ def _have(cmd: str) -> bool:
     return shutil.which(cmd) is not None
 
 
-def plan(scn: Scenario, scenario_arg: str, args: argparse.Namespace, out: Path) -> list[ProcSpec]:
-    """The processes of a mission, in start order."""
-    procs: list[ProcSpec] = []
-    perfect = args.localization == "perfect"
-    if args.record:
+def declared(package: str, config: str) -> set[str]:
+    """Parameter names a node declares, from its shipped ``config/<config>.yaml``
+    (the mirror of its parameter dataclass); empty if not installed."""
+    try:
+        import yaml
+        from ament_index_python.packages import get_package_share_directory
+
+        path = Path(get_package_share_directory(package)) / "config" / f"{config}.yaml"
+        data = yaml.safe_load(path.read_text())
+        (node,) = data.values()
+        return set(node["ros__parameters"])
+    except Exception:  # not installed / not readable: declare nothing extra
+        return set()
+
+
+def _only(params: dict[str, object], names: set[str]) -> dict[str, object]:
+    return {k: v for k, v in params.items() if k in names}
+
+
+def _recorder_supports_append() -> bool:
+    try:
+        out = subprocess.run(["msl-bag", "record", "--help"], capture_output=True, text=True,
+                             timeout=60).stdout
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return "--append" in out
+
+
+class MissionPlan:
+    """The processes of a mission (in start order) and what the report says about them."""
+
+    def __init__(self, scn: Scenario, scenario_arg: str, args: argparse.Namespace,
+                 out: Path) -> None:
+        self.scn, self.args, self.out = scn, args, out
+        self.lockstep = args.mode == "lockstep"
+        self.seed = scn.seed if args.seed is None else args.seed
+        self.sensor_qos = "reliable" if self.lockstep else "best_effort"
+        self.procs: list[ProcSpec] = []
+        self.info: dict[str, Any] = {}
+        self.respawn = args.respawn
+        if args.record:
+            self.procs.append(self._recorder())
+        self.procs.append(self._sim(scenario_arg))
+        robots = scn.robot_names()
+        if args.localization == "pf":
+            self.procs.append(self._localization(robots))
+        self.procs += self._search([r for r in robots if r.startswith("agent_")])
+        if C.MDP_AGENT in robots:
+            self.procs.append(self._mdp())
+
+    # ------------------------------------------------------------ processes
+    def _recorder(self) -> ProcSpec:
         # niced: the recorder has deep queues and may lag a little; the lockstep chain
         # (simulator -> controllers) may not (3 robots: 144 -> 211 ticks/s, no loss)
-        procs.append(ProcSpec("recorder", ["nice", "-n", "19", "msl-bag", "record",
-                                           "-o", str(out / "bag"),
-                                           "--use-sim-time", *args.record_args.split()],
-                              stop_order=3))
-    sim_params: dict[str, object] = {
-        "scenario": scenario_arg, "perfect_localization": perfect, "mode": args.mode,
-        "output_dir": str(out), "use_sim_time": False,
-        # with a recorder, wait until it reads every per-robot topic: nothing is lost
-        "wait_subscribers": 1 if args.record else 0, "start_timeout": 20.0,
-    }
-    if args.seed is not None:
-        sim_params["seed"] = args.seed
-    if args.max_ticks:
-        sim_params["max_ticks"] = args.max_ticks
-    procs.append(ProcSpec("sim", ["msl-sim", *ros_args(sim_params)], essential=True,
-                          stop_order=0))
-    robots = scn.robot_names()
-    search = [r for r in robots if r.startswith("agent_")]
-    if not perfect:
-        procs.append(ProcSpec("localization", [
-            "localization-node", *ros_args({"robots": robots, "use_sim_time": True})]))
-    if search:
-        procs.append(ProcSpec("search_agents", ["scripted-driver", *ros_args({
-            "robots": search, "pattern": "lawnmower", "speed": scn.robots.thrust2,
-            "report_sources": True, "use_sim_time": True})]))
-    if "mdp_agent" in robots:
-        if args.mdp == "mdp" and _have("mdp-agent"):
-            procs.append(ProcSpec("mdp_agent", ["mdp-agent", *ros_args({
-                "use_sim_time": True, "confirm_radius": scn.mission.confirm_radius,
-                "thrust1": scn.robots.thrust1, "turn_step": scn.robots.turn_step,
-                "dt": scn.mission.dt}, ns="mdp_agent")]))
-        else:
-            procs.append(ProcSpec("mdp_agent", ["scripted-driver", *ros_args(
-                {"robots": ["mdp_agent"], "pattern": "idle", "use_sim_time": True})]))
-    return procs
+        base = ["nice", "-n", "19", "msl-bag", "record", "--use-sim-time",
+                *self.args.record_args.split()]
+        bag = self.out / "bag"
+        self.info["recorder"] = {"bag": str(bag), "append": None, "restart_dirs": []}
+
+        def command(k: int) -> list[str]:
+            if self.info["recorder"]["append"] is None:
+                self.info["recorder"]["append"] = _recorder_supports_append()
+            if self.info["recorder"]["append"]:
+                return [*base, "-o", str(bag), "--append"]
+            d = self.out / f"bag.{k}"
+            self.info["recorder"]["restart_dirs"].append(str(d))
+            return [*base, "-o", str(d)]
+
+        return ProcSpec("recorder", [*base, "-o", str(bag)], stop_order=3,
+                        respawn=self.respawn, command=command, start_delay=1.0)
+
+    def _sim(self, scenario_arg: str) -> ProcSpec:
+        a = self.args
+        params: dict[str, object] = {
+            "scenario": scenario_arg, "perfect_localization": a.localization == "perfect",
+            "mode": a.mode, "output_dir": str(self.out), "use_sim_time": False,
+            # with a recorder, wait until it reads every per-robot topic: nothing is lost
+            "wait_subscribers": 1 if a.record else 0, "start_timeout": 20.0,
+        }
+        if a.seed is not None:
+            params["seed"] = a.seed
+        if a.max_ticks:
+            params["max_ticks"] = a.max_ticks
+        if a.lockstep_timeout is not None:
+            params["lockstep_timeout"] = a.lockstep_timeout
+        return ProcSpec("sim", ["msl-sim", *ros_args(params)], essential=True, stop_order=0)
+
+    def _localization(self, robots: list[str]) -> ProcSpec:
+        params: dict[str, object] = {"robots": robots, "use_sim_time": True}
+        names = declared("msl_localization", "localization")
+        extra = {"sensor_qos": self.sensor_qos}
+        if self.lockstep:
+            # the odometry of a reading's tick always comes in lockstep: wait for it
+            # (a wall-clock fallback would make the run depend on the machine's load)
+            extra["odom_wait"] = 5.0
+        params.update(_only(extra, names))
+        return ProcSpec("localization", ["localization-node", *ros_args(params)],
+                        respawn=self.respawn)
+
+    def _search(self, robots: list[str]) -> list[ProcSpec]:
+        a, s = self.args, self.scn
+        strategy = a.search or C.DEFAULT_SEARCH
+        if not robots:
+            self.info["search"] = {"strategy": None, "node": None}
+            return []
+        if _have("search-agent"):
+            common: dict[str, object] = {
+                "strategy": strategy, "team_size": len(robots), "thrust1": s.robots.thrust1,
+                "turn_step": s.robots.turn_step, "dt": s.mission.dt,
+                "confirm_radius": s.mission.confirm_radius, "seed": self.seed,
+                "sensor_qos": self.sensor_qos, "use_sim_time": True}
+            self.info["search"] = {"strategy": strategy, "node": "search-agent",
+                                   "requested": strategy}
+            if strategy in C.TEAM_COUPLED_SEARCH:
+                return [ProcSpec("search_agents", ["search-agent", *ros_args(
+                    {**common, "robots": robots})], respawn=self.respawn)]
+            return [ProcSpec(f"search_{r}", ["search-agent", *ros_args(common, ns=r)],
+                             respawn=self.respawn) for r in robots]
+        why = "search-agent is not installed: lawnmower through scripted-driver"
+        if a.search not in (None, "lawnmower"):
+            raise ConfigError("--search", f"{a.search!r} needs the search-agent node, which is "
+                                          "not installed (only lawnmower runs without it)")
+        if a.search is None:
+            print(f"msl-mission: {why} (instead of the default {C.DEFAULT_SEARCH!r})",
+                  file=sys.stderr)
+        self.info["search"] = {"strategy": "lawnmower", "node": "scripted-driver",
+                               "requested": strategy, "note": why}
+        return [ProcSpec(f"search_{r}", ["scripted-driver", *ros_args({
+            "pattern": "lawnmower", "team_index": k, "team_size": len(robots),
+            "speed": s.robots.thrust2, "report_sources": True, "use_sim_time": True}, ns=r)],
+            respawn=self.respawn) for k, r in enumerate(robots)]
+
+    def _mdp(self) -> ProcSpec:
+        a, s = self.args, self.scn
+        if a.mdp == "idle" or not _have("mdp-agent"):
+            self.info["mdp_agent"] = {"node": "scripted-driver (idle)"}
+            return ProcSpec("mdp_agent", ["scripted-driver", *ros_args(
+                {"pattern": "idle", "use_sim_time": True}, ns=C.MDP_AGENT)],
+                respawn=self.respawn)
+        params: dict[str, object] = {
+            "use_sim_time": True, "confirm_radius": s.mission.confirm_radius,
+            "thrust1": s.robots.thrust1, "turn_step": s.robots.turn_step, "dt": s.mission.dt,
+            "order": a.order, "sensor_qos": self.sensor_qos}
+        self.info["mdp_agent"] = {"node": "mdp-agent", "order": a.order}
+        cmd = ["mdp-agent", *ros_args(params, ns=C.MDP_AGENT)]
+        return ProcSpec("mdp_agent", cmd, respawn=self.respawn)
 
 
-def _summary(out: Path) -> str:
-    rep_path = out / "report.json"
-    if not rep_path.exists():
-        return f"no report written (see {out / 'logs'})"
-    rep = json.loads(rep_path.read_text())
-    lines = [
-        f"mission {rep['scenario']} (seed {rep['seed']}): {rep['termination']}, "
-        f"success={rep['success']}",
-        f"  {rep['ticks']} ticks, {rep['sim_time_s']:.1f} s sim in {rep['wall_time_s']:.1f} s "
-        f"wall ({rep['ticks_per_s'] or 0:.0f} ticks/s), coverage {rep['coverage']:.1%}",
-        f"  sources confirmed {rep['sources_confirmed']}/{len(rep['sources'])}, "
-        f"false reports {rep['false_reports']}",
-    ]
-    def _t(v: float | None) -> str:
-        return "never" if v is None else f"at {v:.1f} s"
+def attach_restores(plan: MissionPlan, watcher: Any) -> None:
+    """Hook the state restores of respawned nodes to the mission watcher."""
+    state = plan.out / "state"
+    for p in plan.procs:
+        if p.name == "localization":
+            p.after_start = lambda _k: watcher.restore_poses_async()
+        elif p.name == "mdp_agent" and p.cmd[0] == "mdp-agent":
+            base = list(p.cmd)
 
-    for s in rep["sources"]:
-        err = "" if s["error_m"] is None else f", error {s['error_m']:.2f} m"
-        lines.append(f"    source at ({s['x']:.1f}, {s['y']:.1f}) I={s['intensity']:.2f}: "
-                     f"reported {_t(s['reported_at_s'])}, confirmed {_t(s['confirmed_at_s'])}"
-                     f"{err}")
-    for robot, loc in rep.get("localization", {}).items():
-        if loc.get("rmse_m") is not None:
-            lines.append(f"  {robot}: pose RMSE {loc['rmse_m']:.3f} m, "
-                         f"max {loc['max_error_m']:.3f} m")
-    lines.append(f"  report: {rep_path}")
-    if (out / "bag" / "metadata.yaml").exists():
-        lines.append(f"  bag:    {out / 'bag'}  (msl-bag info {out / 'bag'})")
-    return "\n".join(lines)
+            def command(k: int, base: list[str] = base) -> list[str]:
+                state.mkdir(exist_ok=True)
+                path = state / f"mdp_agent_resume_{k}.json"
+                counts = watcher.write_resume(path)
+                plan.info.setdefault("mdp_resumes", []).append({"file": str(path), **counts})
+                return [*base, "-p", f"resume_file:={path}"]
+
+            p.command = command
+            p.after_start = lambda k: (
+                "resumed with {decisions} decision(s) and {reports} report(s)".format(
+                    **plan.info["mdp_resumes"][-1]))
 
 
-def run(procs: list[ProcSpec], out: Path, env: dict[str, str], wall_limit: float) -> int:
-    """Start the processes, wait for the essential one, stop the rest; returns its code."""
-    logs = out / "logs"
-    logs.mkdir(parents=True, exist_ok=True)
+def run(plan: MissionPlan, env: dict[str, str], wall_limit: float) -> tuple[int, Supervisor]:
+    """Start the processes, keep them alive, wait for the simulator, stop the rest;
+    returns the simulator's exit code and the supervisor."""
+    watcher = None
+    if plan.respawn:
+        from msl_sim.mission_watch import MissionWatcher
+
+        localized = plan.scn.robot_names() if plan.args.localization == "pf" else []
+        watcher = MissionWatcher(int(env["ROS_DOMAIN_ID"]), localized)
+        attach_restores(plan, watcher)
+    sup = Supervisor(plan.procs, plan.out / "logs", env, max_restarts=plan.args.max_restarts,
+                     sim_time=watcher.sim_time if watcher else (lambda: None))
     interrupted = False
 
     def _sig(_s: int, _f: object) -> None:
@@ -149,77 +256,171 @@ def run(procs: list[ProcSpec], out: Path, env: dict[str, str], wall_limit: float
 
     old_int = signal.signal(signal.SIGINT, _sig)
     old_term = signal.signal(signal.SIGTERM, _sig)
-    code = 0
     try:
-        for p in procs:
-            fh = open(logs / f"{p.name}.log", "w")
-            p.proc = subprocess.Popen(p.cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
-                                      start_new_session=True)
-            if p.name == "recorder":
-                time.sleep(1.0)  # let the recorder discover the graph before the sim starts
-        essential = [p for p in procs if p.essential]
+        sup.start_all()
         deadline = time.monotonic() + wall_limit
-        while not interrupted and time.monotonic() < deadline:
-            if any(p.proc.poll() is not None for p in essential):
-                break
-            for p in procs:
-                if not p.essential and p.proc.poll() not in (None, 0):
-                    print(f"msl-mission: {p.name} exited with {p.proc.returncode} "
-                          f"(see {logs / (p.name + '.log')})", file=sys.stderr)
-                    p.essential = True  # report once, keep going
+        while not interrupted and time.monotonic() < deadline and not sup.essential_exited():
+            sup.poll()
             time.sleep(0.2)
         if time.monotonic() >= deadline:
             print(f"msl-mission: wall-time limit {wall_limit:.0f} s reached", file=sys.stderr)
     finally:
-        for p in sorted(procs, key=lambda q: q.stop_order):
-            if p.proc and p.proc.poll() is None:
-                p.proc.send_signal(signal.SIGINT)
-                try:
-                    p.proc.wait(timeout=15)
-                except subprocess.TimeoutExpired:
-                    p.proc.kill()
-                    p.proc.wait()
+        sup.stop_all()
+        if watcher is not None:
+            watcher.close()
         signal.signal(signal.SIGINT, old_int)
         signal.signal(signal.SIGTERM, old_term)
-    sim = next(p for p in procs if p.essential)
+    sim = next(p for p in plan.procs if p.essential)
     code = sim.proc.returncode if sim.proc else 1
-    return 130 if interrupted and code == 0 else code
+    return (130 if interrupted and code == 0 else code), sup
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point ``msl-mission``."""
+def complete_report(out: Path, plan: MissionPlan, sup: Supervisor) -> None:
+    """Add what msl-mission knows to the simulator's report.json: restarts, strategy,
+    MDP agent, recorder."""
+    path = out / "report.json"
+    if not path.exists():
+        return
+    rep = json.loads(path.read_text())
+    rep["restarts"] = sup.restart_records()
+    rep["search"] = plan.info.get("search")
+    rep["mdp"] = plan.info.get("mdp_agent")
+    rep["respawn"] = plan.respawn
+    if "recorder" in plan.info:
+        rec = plan.info["recorder"]
+        n = sum(1 for r in sup.restarts if r.process == "recorder")
+        rep["recorder"] = {"bag": rec["bag"], "restarts": n,
+                           "appended": bool(n and rec["append"]),
+                           "restart_dirs": rec["restart_dirs"]}
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(rep, indent=2, allow_nan=False))
+    tmp.replace(path)
+
+
+def _summary(out: Path) -> str:
+    rep_path = out / "report.json"
+    if not rep_path.exists():
+        return f"no report written (see {out / 'logs'})"
+    rep = json.loads(rep_path.read_text())
+    search = rep.get("search") or {}
+    lines = [
+        f"mission {rep['scenario']} (seed {rep['seed']}): {rep['termination']}, "
+        f"success={rep['success']}",
+        f"  {rep['ticks']} ticks, {rep['sim_time_s']:.1f} s sim in {rep['wall_time_s']:.1f} s "
+        f"wall ({rep['ticks_per_s'] or 0:.0f} ticks/s), coverage {rep['coverage']:.1%}"
+        + (f", search {search['strategy']} ({search['node']})" if search.get("node") else ""),
+        f"  sources confirmed {rep['sources_confirmed']}/{len(rep['sources'])}, "
+        f"false reports {rep['false_reports']}, false confirmations "
+        f"{rep.get('false_confirmations', 0)}, rejected {rep.get('reports_rejected', 0)}, "
+        f"unreachable {rep.get('targets_unreachable', 0)}",
+    ]
+
+    def _t(v: float | None) -> str:
+        return "never" if v is None else f"at {v:.1f} s"
+
+    for s in rep["sources"]:
+        err = "" if s["error_m"] is None else f", error {s['error_m']:.2f} m"
+        lines.append(f"    source at ({s['x']:.1f}, {s['y']:.1f}) I={s['intensity']:.2f}: "
+                     f"reported {_t(s['reported_at_s'])}, confirmed {_t(s['confirmed_at_s'])}"
+                     f"{err}")
+    for rj in rep.get("rejections", []):
+        lines.append(f"    {rj['kind']} {rj['report_robot']}#{rj['report_id']} at "
+                     f"({rj['x']:.1f}, {rj['y']:.1f}) at {rj['t']:.1f} s: {rj['reason']}")
+    for robot, loc in rep.get("localization", {}).items():
+        if loc.get("rmse_m") is not None:
+            lines.append(f"  {robot}: pose RMSE {loc['rmse_m']:.3f} m, "
+                         f"max {loc['max_error_m']:.3f} m")
+    for r in rep.get("restarts", []):
+        when = "" if r["sim_time_s"] is None else f" at {r['sim_time_s']:.1f} s sim"
+        lines.append(f"  restart {r['attempt']} of {r['process']} (exit {r['exit_code']})"
+                     f"{when}" + (f": {r['note']}" if r["note"] else ""))
+    lines.append(f"  report: {rep_path}")
+    if (out / "bag" / "metadata.yaml").exists() or (out / "bag").is_dir():
+        rec = rep.get("recorder") or {}
+        more = ""
+        if rec.get("restarts"):
+            more = (f"; recorder restarted {rec['restarts']} time(s): " +
+                    ("the next files of the same bag (nothing lost but the gaps)"
+                     if rec.get("appended") else f"continued in {', '.join(rec['restart_dirs'])}"))
+        lines.append(f"  bag:    {out / 'bag'}  (msl-bag info {out / 'bag'}){more}")
+    return "\n".join(lines)
+
+
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="msl-mission", description=__doc__.split("\n\n")[0])
     ap.add_argument("scenario", nargs="?", default="default_mission",
                     help="shipped scenario name or YAML path (default: default_mission)")
     ap.add_argument("-o", "--out", type=Path, default=None,
-                    help="output directory (default: bags/<scenario>-<stamp>)")
+                    help="output directory (default: bags/<scenario>-<stamp>); must be new "
+                         "or empty unless --overwrite")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace the outputs of an earlier mission in --out")
     ap.add_argument("--no-record", dest="record", action="store_false",
                     help="do not record a bag")
     ap.add_argument("--localization", choices=("perfect", "pf"), default="perfect",
                     help="perfect: simulator publishes poses; pf: the localization node")
+    ap.add_argument("--search", choices=C.SEARCH_STRATEGIES, default=None,
+                    help=f"search strategy of the search agents (default {C.DEFAULT_SEARCH}; "
+                         "without the search-agent node: lawnmower through scripted-driver)")
     ap.add_argument("--mdp", choices=("mdp", "idle"), default="mdp",
                     help="controller of mdp_agent (mdp-agent when installed)")
+    ap.add_argument("--order", choices=("fifo", "nearest"), default="fifo",
+                    help="order in which the MDP agent serves reports (default fifo, §7.2)")
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     ap.add_argument("--seed", type=int, default=None)
     ap.add_argument("--max-ticks", type=int, default=0,
                     help="end the mission after this many ticks (0: the scenario's max_time)")
+    ap.add_argument("--lockstep-timeout", type=float, default=None,
+                    help="wall s the simulator waits for a tick's commands (default: the "
+                         "scenario's mission.lockstep_timeout)")
     ap.add_argument("--record-args", default="",
                     help="extra arguments for msl-bag record, e.g. \"--compression zstd\"")
+    ap.add_argument("--no-respawn", dest="respawn", action="store_false",
+                    help="do not restart nodes that die (default: restart them)")
+    ap.add_argument("--max-restarts", type=int, default=5,
+                    help="restarts per process at most (default 5)")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID (default: ROS_DOMAIN_ID from the environment when set "
                          "and not 0, else a free id claimed for the run, see msl_sim.domains)")
     ap.add_argument("--wall-limit", type=float, default=1800.0,
                     help="stop after this many wall seconds (default 1800)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def prepare_out(out: Path, overwrite: bool) -> None:
+    """Create the output directory; refuse a used one unless ``overwrite``.
+
+    Raises:
+        ConfigError: ``out`` exists and is not empty (and not ``overwrite``), or is a file.
+    """
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", f"{out} exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()):
+        if not overwrite:
+            raise ConfigError("--out", f"{out} is not empty (an earlier mission?); choose a "
+                                       "new directory or pass --overwrite")
+        for name in os.listdir(out):
+            if name in OUTPUTS or name.startswith("bag."):
+                target = out / name
+                shutil.rmtree(target) if target.is_dir() else target.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point ``msl-mission``."""
+    args = _parser().parse_args(argv)
     try:
         path = find_scenario(args.scenario)
         scn = load_scenario(path)
+        root = Path(os.environ.get("MSL_ROOT", "."))
+        out = args.out or (root / "bags" / f"{scn.name}-{time.strftime('%Y%m%d-%H%M%S')}")
+        if args.max_restarts < 0:
+            raise ConfigError("--max-restarts", "must be >= 0")
+        plan = MissionPlan(scn, str(path), args, out)
+        prepare_out(out, args.overwrite)
     except ConfigError as exc:
         print(f"msl-mission: {exc}", file=sys.stderr)
         return EXIT_INVALID_INPUT
-    root = Path(os.environ.get("MSL_ROOT", "."))
-    out = args.out or (root / "bags" / f"{scn.name}-{time.strftime('%Y%m%d-%H%M%S')}")
-    out.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     claim: DomainClaim | None = None
@@ -229,9 +430,9 @@ def main(argv: list[str] | None = None) -> int:
         claim = claim_domain()  # held for the run: parallel missions and tests never mix
         env["ROS_DOMAIN_ID"] = str(claim.domain_id)
     try:
-        procs = plan(scn, str(path), args, out)
         print(f"msl-mission: {scn.summary()} -> {out} (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']})")
-        code = run(procs, out, env, args.wall_limit)
+        code, sup = run(plan, env, args.wall_limit)
+        complete_report(out, plan, sup)
     finally:
         if claim is not None:
             claim.release()

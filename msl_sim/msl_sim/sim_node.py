@@ -37,7 +37,7 @@ from msl_runtime.ros_common import (
 )
 from msl_sim.batch import BatchSim
 from msl_sim.config import NODE_NAME, SimConfig
-from msl_sim.lockstep import LockstepGate, Offer, StampedEvents
+from msl_sim.lockstep import LockstepGate, Offer, StampedEvents, run_lockstep
 from msl_sim.referee import Referee, Termination, summary_line
 from msl_sim.scenario import find_scenario, load_scenario
 from msl_sim.sim_messages import SimMessages
@@ -85,7 +85,7 @@ class SimNode(Node):
         self.truth_by_stamp: dict[int, np.ndarray] = {}
         self.throttle = Throttle(2.0)
         self.wall_start = time.monotonic()
-        self.finished = False
+        self.finished, self.lockstep_timeouts = False, 0  # ticks closed by the timeout
         self.executed = np.zeros((len(self.robots), 2))  # executed (v, w) of the last tick
 
     def _create_publishers(self) -> None:
@@ -138,6 +138,9 @@ class SimNode(Node):
         self.truth_by_stamp[t_ns] = sim.pose[0].copy()
         if len(self.truth_by_stamp) > 60:  # keep the last 60 ticks (dicts keep insertion order)
             del self.truth_by_stamp[next(iter(self.truth_by_stamp))]
+        self._send_readings()
+
+    def _send_readings(self) -> None:  # the open tick's /clock and readings (again: 1st tick)
         self.pub_clock.publish(self.msgs.clock)
         for p, m in zip(self.pubs, self.msgs.per_robot, strict=True):
             for key, pub in p.items():
@@ -220,7 +223,8 @@ class SimNode(Node):
         rep = self.referee.report(self.scn.name, self.seed, wall, extra={
             "mode": self.cfg.mode, "perfect_localization": self.cfg.perfect_localization,
             "robots": self.robots, "lost_robots": lost,
-            "late_messages": self.reports.late + self.decisions.late})
+            "late_messages": self.reports.late + self.decisions.late,
+            "lockstep_timeouts": self.lockstep_timeouts})
         self.report = rep
         if self.cfg.write_report:
             out = Path(self.cfg.output_dir) if self.cfg.output_dir else (
@@ -253,15 +257,9 @@ class SimNode(Node):
         self.wall_start = time.monotonic()
         self._publish_status()
         if self.cfg.mode == "lockstep":
-            while rclpy.ok(context=self.context) and not self.finished:
-                self._publish_readings()
-                deadline = time.monotonic() + self.timeout
-                while self.gate.waiting().any():
-                    remaining = deadline - time.monotonic()
-                    if remaining <= 0:
-                        break
-                    ex.spin_once(timeout_sec=remaining)
-                self._advance()
+            run_lockstep(self.gate, ex, self._publish_readings, self._send_readings, self._advance,
+                         lambda: rclpy.ok(context=self.context) and not self.finished,
+                         self.timeout, self.cfg.start_timeout, self._timed_out)
         else:
             period = self.dt / self.cfg.realtime_factor
             self._publish_readings()
@@ -277,6 +275,11 @@ class SimNode(Node):
                     self._publish_readings()
         while not self.cfg.exit_on_finish and rclpy.ok(context=self.context):
             ex.spin_once(timeout_sec=0.5)
+
+    def _timed_out(self) -> None:  # a tick closed without every live robot's answer (a run
+        self.lockstep_timeouts += 1  # with timeouts is not reproducible, so say so)
+        if self.throttle("lockstep_timeout"):
+            self.get_logger().warning(f"tick {self.tick}: lockstep timeout")
 
     def finish_early(self) -> None:
         """On SIGINT/SIGTERM: write the report of the mission so far."""

@@ -48,6 +48,18 @@ def test_silent_robot_is_lost_after_n_ticks_then_not_waited_for_until_it_speaks(
     assert g.close().cmds[1, 0] == 0.3
 
 
+def test_when_every_robot_is_lost_all_are_awaited_again():
+    g = LockstepGate(2, lost_after=2)
+    for k in range(2):
+        g.open(k)
+        g.close()
+    assert g.lost.all()
+    g.open(2)
+    assert g.waiting().tolist() == [True, True]  # the tick waits its timeout
+    assert g.offer(0, 2, 0.1, 0.0) == Offer.REVIVED
+    assert g.waiting().tolist() == [False, False]  # robot 1 is lost, robot 0 answered
+
+
 def test_an_answer_resets_the_silence_count():
     g = LockstepGate(1, lost_after=2)
     for k, answer in enumerate([False, True, False, True, False]):
@@ -97,3 +109,25 @@ def test_an_event_arriving_after_its_lag_is_released_next_and_counted_late():
     assert q.due(2.1) == [(1.0, 7)]
     q.offer(2.0, 8)  # due at 2.5, not late
     assert q.late == 1
+
+
+def test_awaiting_the_first_tick_resends_its_readings_until_every_robot_answered():
+    from msl_sim.lockstep import await_answers
+
+    g = LockstepGate(2, lost_after=5)
+    g.open(0)
+    clock = [0.0]
+    sent = []
+
+    def spin(timeout: float) -> None:
+        clock[0] += timeout
+        if len(sent) == 3:  # both answer after the third re-send
+            g.offer(0, 0, 0.1, 0.0)
+            g.offer(1, 0, 0.2, 0.0)
+
+    assert await_answers(g, spin, lambda: sent.append(clock[0]), 20.0, 0.5,
+                         clock=lambda: clock[0])
+    assert sent == [0.5, 1.0, 1.5]
+    g.open(1)
+    assert not await_answers(g, spin, lambda: None, 0.5, clock=lambda: clock[0])
+    assert clock[0] == 2.5  # gave up 0.5 s after it opened (at 2.0)
