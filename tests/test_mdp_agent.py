@@ -126,8 +126,9 @@ def _start(launch, ros, tmp_path: Path, perfect: bool = True) -> tuple[Probe, ob
     scn = tmp_path / "mdp_wall.yaml"
     scn.write_text(SCENARIO)
     probe = Probe(ros)
+    # return_home off: these tests watch the agent stand still once it is done
     agent = launch(["mdp-agent", "--ros-args", "-r", "__ns:=/mdp_agent",
-                    "-p", "use_sim_time:=true"], name="mdp-agent")
+                    "-p", "use_sim_time:=true", "-p", "return_home:=false"], name="mdp-agent")
     if not perfect:
         launch(["localization-node", "--ros-args", "-p", "robots:=[mdp_agent]",
                 "-p", "use_sim_time:=true"], name="localization")

@@ -39,6 +39,7 @@
     max_stalls: 3
     block_ahead: 1.5
     backup_time: 1.0
+    return_home: true
     gradient_wait: 0.25
     sensor_qos: best_effort
     resume_file: ''

@@ -62,6 +62,7 @@ class AgentConfig:
         max_stalls: stalls per target before it is dropped as unreachable.
         block_ahead: m of plan ahead of the robot marked blocked on a stall.
         backup_time: s of reversing at half thrust 1 after a stall.
+        return_home: when idle, drive back to the first pose (the deployment point).
         gradient_wait: wall s a pose waits for the gradient reading of its stamp
             before it is answered without it (node only; lockstep delivers the
             reading before the pose, so this only matters when the sensor is lost).
@@ -108,6 +109,7 @@ class AgentConfig:
     max_stalls: int = 3
     block_ahead: float = 1.5
     backup_time: float = 1.0
+    return_home: bool = True
     gradient_wait: float = 0.25
     sensor_qos: str = "best_effort"
     resume_file: str = ""

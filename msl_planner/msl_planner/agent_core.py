@@ -22,10 +22,12 @@ Per pose estimate (:meth:`MdpAgentCore.step`, one command per tick, zero when id
    for ``backup_time`` s and re-plans with the cells ahead of it marked blocked
    (a robot in the way, a pose estimate pushing into a wall); after
    ``max_stalls`` stalls the target is dropped as unreachable with the reason.
-4. **Look** (within ``confirm_radius`` of the report): the robot turns in place,
-   the readings of its own sensor are fitted (:mod:`msl_planner.verify`), and the
-   target is confirmed at the peak, rejected, or refined (drive to the peak
-   estimate and look again).
+4. **Look** (within ``verify_approach`` of the report): the robot turns in place,
+   the readings of its own sensor (and of the approach) are fitted
+   (:mod:`msl_planner.verify`), and the target is confirmed at the peak, rejected,
+   or refined (drive to the peak estimate and look again).
+5. **Idle** (nothing to serve): with ``return_home`` it drives back to where it
+   started (its deployment point), else it stands still.
 
 Every decision (confirmed / rejected / unreachable, position, reason) is in
 :attr:`StepOutput.decisions`; the node publishes them on ``/sources/confirmed``
@@ -117,7 +119,8 @@ class StepOutput:
         decisions: reports closed in this step (in order).
         path: (L, 2) m, the plan from the robot's cell, when it changed (else None).
         events: (level, key, message) tuples to log (``key`` for throttling).
-        mode: ``idle`` | ``drive`` | ``recover`` | ``look`` | ``backup`` | ``arrived``.
+        mode: ``idle`` | ``home`` | ``drive`` | ``recover`` | ``look`` | ``backup`` |
+            ``arrived``.
     """
 
     v: float = 0.0
@@ -165,6 +168,9 @@ class MdpAgentCore:
         self.blocked: set[tuple[int, int]] = set()  # (row, col), for the current target
         self._backup_left = 0
         self.decisions: list[Decision] = []
+        self.home: tuple[float, float] | None = None  # the first pose: where it waits
+        self._home_plan: Plan | None = None
+        self._home_failed = False
         #: (t, x, y, yaw, reading) of the last ``verify_memory`` s, for the next look
         self._recent: deque[tuple[float, float, float, float, GradientSample]] = deque()
 
@@ -368,6 +374,8 @@ class MdpAgentCore:
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw)):
             out.events.append(("warn", "bad_pose", "non-finite pose estimate: idling"))
             return out
+        if self.home is None:
+            self.home = (x, y)
         if self.grid is not None:
             self._act(out, x, y, yaw, t, reading)
         return out
@@ -386,10 +394,11 @@ class MdpAgentCore:
         self._remember(x, y, yaw, t, reading)
         plan = self._ensure_plan(out, x, y)
         if plan is None:
-            if self._path_key != ("idle",):
+            if not self._go_home(out, x, y, yaw, t) and self._path_key != ("idle",):
                 self._path_key = ("idle",)
                 out.path = np.zeros((0, 2))
             return
+        self._home_plan, self._home_failed = None, False
         gx, gy = self.goal
         if math.hypot(gx - x, gy - y) <= self.goal_tol:
             out.mode = "arrived"
@@ -465,9 +474,41 @@ class MdpAgentCore:
                      self.cfg.verify_max_looks, [(c.x, c.y) for c in self.queue.confirmed],
                      self.cfg.verify_params)
 
+    def _go_home(self, out: StepOutput, x: float, y: float, yaw: float, t: float) -> bool:
+        """Idle: drive back to the deployment point (the first pose), so that the next
+        report is nearer on average (§7.2 deploys the MDP agent at the centre). Gives
+        up (until the next target) when it makes no progress. True while driving."""
+        if not self.cfg.return_home or self.home is None or self._home_failed:
+            return False
+        hx, hy = self.home
+        if math.hypot(hx - x, hy - y) <= self.cfg.confirm_radius:
+            self._home_plan = None
+            return False
+        p = self._home_plan
+        if p is None or p.map_version != self.map_version:
+            res = self.planner.plan(self.grid, Target(hx, hy, "home"), self.map_version)
+            if isinstance(res, str) or not res.usable(self._start_state(res, x, y)):
+                self._home_failed = True
+                return False
+            self._home_plan = p = res
+            self.watchdog.reset()
+        self._drive(out, p, x, y, yaw, t, (hx, hy), self.cfg.confirm_radius)
+        out.mode = "home"
+        s = p.state_at(x, y)
+        cost = p.cost_to_go(s) if not (p.usable(s) and p.mdp.goal[s]) else 0.0
+        if self.watchdog.update(t, cost):
+            self._home_failed = True
+            out.v = out.w = 0.0
+        return True
+
     def _drive(self, out: StepOutput, plan: Plan, x: float, y: float, yaw: float,
-               t: float) -> None:
-        """Follow the plan; watch the progress."""
+               t: float, goal: tuple[float, float] | None = None,
+               goal_tol: float | None = None) -> None:
+        """Follow the plan to ``goal`` (default: the current goal); watch the progress
+        towards a target's goal."""
+        watch = goal is None
+        goal = self.goal if goal is None else goal
+        goal_tol = self.goal_tol if goal_tol is None else goal_tol
         s = plan.state_at(x, y)
         out.mode = "drive"
         if not plan.usable(s):
@@ -481,9 +522,10 @@ class MdpAgentCore:
                                "pose estimate off the usable cells: heading to the nearest one"))
             out.v, out.w = twist_towards((x, y, yaw), plan.grid.centre(int(c), int(r)), self.cfg)
             self._update_path(out, plan, s_rec)
-            self._watch(out, plan, s_rec, x, y, t)
+            if watch:
+                self._watch(out, plan, s_rec, x, y, t)
             return
-        gx, gy = self.goal
+        gx, gy = goal
         if plan.mdp.goal[s]:
             waypoint, boost = (gx, gy), False
         else:
@@ -500,13 +542,14 @@ class MdpAgentCore:
                 waypoint = (gx, gy)
             boost = (self.cfg.use_thrust2
                      and plan.straight_ahead(s) >= self.cfg.boost_distance
-                     and math.hypot(gx - x, gy - y) > self.cfg.boost_distance + self.goal_tol)
+                     and math.hypot(gx - x, gy - y) > self.cfg.boost_distance + goal_tol)
         v, w = twist_towards((x, y, yaw), waypoint, self.cfg, boost=boost)
         if boost and abs(w) >= 0.5 * self.cfg.max_turn_rate:
             v = min(v, self.cfg.thrust1)  # do not turn fast at thrust 2
         out.v, out.w = v, w
         self._update_path(out, plan, s)
-        self._watch(out, plan, s, x, y, t)
+        if watch:
+            self._watch(out, plan, s, x, y, t)
 
     def _watch(self, out: StepOutput, plan: Plan, s: int, x: float, y: float,
                t: float) -> None:

@@ -67,6 +67,7 @@ def _drive(core: MdpAgentCore, grid: GridMap, pose: tuple[float, float, float], 
 
 def _core(**kw) -> MdpAgentCore:
     kw.setdefault("verify", False)
+    kw.setdefault("return_home", False)
     core = MdpAgentCore(AgentConfig(**kw))
     core.set_map(_grid())
     return core
@@ -90,6 +91,16 @@ def test_report_drives_the_robot_around_the_wall_confirms_once_then_idles() -> N
     # then idles with zero commands, still answering every tick
     idle = outs[k + 1:]
     assert idle and all(o.v == 0.0 and o.w == 0.0 and o.mode == "idle" for o in idle)
+
+
+def test_idle_agent_returns_to_where_it_started_then_stands_still() -> None:
+    core = _core(return_home=True)
+    core.offer_report(Target(9.5, 1.5, "agent_0", 3))
+    traj, outs = _drive(core, core.grid, (1.5, 1.5, 0.0), 2500)
+    k = next(i for i, o in enumerate(outs) if o.confirmed is not None)
+    assert any(o.mode == "home" for o in outs[k:])
+    assert math.hypot(traj[-1, 0] - 1.5, traj[-1, 1] - 1.5) <= 1.0  # back at the start
+    assert outs[-1].mode == "idle" and (outs[-1].v, outs[-1].w) == (0.0, 0.0)
 
 
 def test_commands_stay_within_speed_and_turn_limits() -> None:
@@ -175,7 +186,7 @@ def test_unreachable_target_is_abandoned_and_the_next_one_served() -> None:
         ......###.
         ..........
     """)
-    core = MdpAgentCore(AgentConfig(verify=False))
+    core = MdpAgentCore(AgentConfig(verify=False, return_home=False))
     core.set_map(grid)
     core.offer_report(Target(7.5, 2.5, "agent_0", 0))  # enclosed cell
     core.offer_report(Target(2.5, 3.5, "agent_1", 0))
