@@ -10,6 +10,8 @@ PACKAGE = "msl_agents"
 ENTRY_POINTS: list[str] = [
     "msl-optbench = msl_agents.optbench:main",
     "scripted-driver = msl_agents.scripted_driver:main",
+    # the node container lives in msl_runtime (msl_interfaces builds no entry points)
+    "msl-container = msl_runtime.container:main",
 ]
 
 setup(

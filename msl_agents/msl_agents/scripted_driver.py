@@ -70,8 +70,8 @@ class DriverConfig:
 class ScriptedDriver(Node):
     """See module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME)
+    def __init__(self, **node_kwargs: object) -> None:  # e.g. cli_args (msl-container)
+        super().__init__(NODE_NAME, **node_kwargs)
         P.declare(self, DriverConfig)
         self.cfg = P.read(self, DriverConfig)
         self.throttle = Throttle(2.0)

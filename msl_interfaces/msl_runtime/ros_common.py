@@ -107,6 +107,34 @@ def wait_until_ready(executor: object, not_ready: Callable[[], list[str]], timeo
     return waiting
 
 
+#: Executors :func:`make_executor` can build (``MSL_EXECUTOR`` environment variable).
+EXECUTORS = ("single", "events")
+
+
+def make_executor(kind: str | None = None) -> object:
+    """The executor of a node process: ``single`` (rclpy's SingleThreadedExecutor, the
+    default) or ``events`` (``rclpy.experimental.EventsExecutor``, callbacks dispatched
+    from C++); ``kind`` None reads ``MSL_EXECUTOR`` from the environment.
+
+    Raises:
+        ConfigError: an unknown kind (field ``MSL_EXECUTOR``).
+    """
+    import os
+
+    from msl_runtime.errors import ConfigError
+
+    kind = kind or os.environ.get("MSL_EXECUTOR", "single") or "single"
+    if kind == "single":
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor()
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    raise ConfigError("MSL_EXECUTOR", f"must be one of {list(EXECUTORS)}, got {kind!r}")
+
+
 def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None = None,
               config_errors: tuple[type[BaseException], ...] = (),
               schema: tuple[type, str] | None = None,
@@ -128,7 +156,7 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
     import sys
 
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
     from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError
     from msl_runtime.params import check_param_files
@@ -148,7 +176,7 @@ def spin_node(make_node: Callable[[], object], prog: str, args: list[str] | None
     code = 0
     try:
         node = make_node()
-        ex = SingleThreadedExecutor()
+        ex = make_executor()
         ex.add_node(node)
         if run is not None:
             run(node, ex)

@@ -77,11 +77,12 @@ class _Robot:
 class LocalizationNode(Node):
     """See the module docstring."""
 
-    def __init__(self) -> None:
+    def __init__(self, **node_kwargs: object) -> None:  # e.g. cli_args (msl-container)
         super().__init__(
             NODE_NAME,
             parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)],
             allow_undeclared_parameters=False,
+            **node_kwargs,
         )
         P.declare(self, LocalizationConfig)
         self.cfg: LocalizationConfig = P.read(self, LocalizationConfig)

@@ -81,8 +81,8 @@ def gradient_sample(msg: GradientReading) -> GradientSample:
 class MdpAgentNode(Node):
     """See the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME, namespace=C.MDP_AGENT)
+    def __init__(self, **node_kwargs: object) -> None:  # e.g. cli_args (msl-container)
+        super().__init__(NODE_NAME, namespace=C.MDP_AGENT, **node_kwargs)
         P.declare(self, AgentConfig)
         self.cfg: AgentConfig = P.read(self, AgentConfig)
         self.robot = self.cfg.robot or self.get_namespace().strip("/").split("/")[-1] \

@@ -42,6 +42,10 @@ from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError
 from msl_sim.scenario import Scenario, find_scenario, load_scenario
 from msl_sim.supervise import ProcSpec, Supervisor
 
+#: Node classes of the entry points ``--single-process`` runs in one msl-container.
+NODE_CLASSES = {"localization-node": "msl_localization.localization_node:LocalizationNode",
+                "scripted-driver": "msl_agents.scripted_driver:ScriptedDriver",
+                "mdp-agent": "msl_planner.mdp_agent_node:MdpAgentNode"}
 #: Entries of a mission directory that ``--overwrite`` removes.
 OUTPUTS = ("bag", "report.json", "mission.png", "logs", "state", "processes.json")
 
@@ -104,6 +108,7 @@ class MissionPlan:
         self.seed = scn.seed if args.seed is None else args.seed
         self.sensor_qos = "reliable" if self.lockstep else "best_effort"
         self.procs: list[ProcSpec] = []
+        self.contained: list[ProcSpec] = []  # nodes run inside the container process
         self.info: dict[str, Any] = {}
         self.respawn = args.respawn
         if args.record:
@@ -115,6 +120,35 @@ class MissionPlan:
         self.procs += self._search([r for r in robots if r.startswith("agent_")])
         if C.MDP_AGENT in robots:
             self.procs.append(self._mdp())
+        if args.single_process:
+            self._contain()
+
+    def _contain(self) -> None:
+        """Run the robot-side nodes in one ``msl-container`` process (one executor)."""
+        inside = [p for p in self.procs if p.cmd[0] in NODE_CLASSES]
+        if not inside:
+            return
+        state = self.out / "state"
+
+        def spec(k: int) -> list[str]:
+            nodes = [{"class": NODE_CLASSES[p.cmd[0]],
+                      "args": (p.command(k) if (k and p.command) else p.cmd)[1:]}
+                     for p in inside]
+            state.mkdir(parents=True, exist_ok=True)
+            path = state / f"container_{k}.yaml"
+            import yaml
+
+            path.write_text(yaml.safe_dump({"nodes": nodes}, sort_keys=False))
+            return ["msl-container", str(path)]
+
+        def after(k: int) -> str:
+            return "; ".join(n for n in (p.after_start(k) for p in inside if p.after_start) if n)
+
+        self.procs = [p for p in self.procs if p not in inside]
+        self.contained = inside
+        self.procs.append(ProcSpec("robots", [], respawn=self.respawn, command=spec,
+                                   after_start=after))
+        self.info["single_process"] = [p.name for p in inside]
 
     # ------------------------------------------------------------ processes
     def _recorder(self) -> ProcSpec:
@@ -217,14 +251,14 @@ class MissionPlan:
 def attach_restores(plan: MissionPlan, watcher: Any) -> None:
     """Hook the state restores of respawned nodes to the mission watcher."""
     state = plan.out / "state"
-    for p in plan.procs:
+    for p in plan.procs + plan.contained:
         if p.name == "localization":
             p.after_start = lambda _k: watcher.restore_poses_async()
         elif p.name == "mdp_agent" and p.cmd[0] == "mdp-agent":
             base = list(p.cmd)
 
             def command(k: int, base: list[str] = base) -> list[str]:
-                state.mkdir(exist_ok=True)
+                state.mkdir(parents=True, exist_ok=True)
                 path = state / f"mdp_agent_resume_{k}.json"
                 counts = watcher.write_resume(path)
                 plan.info.setdefault("mdp_resumes", []).append({"file": str(path), **counts})
@@ -375,6 +409,9 @@ def _parser() -> argparse.ArgumentParser:
                          "scenario's mission.lockstep_timeout)")
     ap.add_argument("--record-args", default="",
                     help="extra arguments for msl-bag record, e.g. \"--compression zstd\"")
+    ap.add_argument("--single-process", action="store_true",
+                    help="run the robot-side nodes (localization, scripted search agents, MDP "
+                         "agent) in one msl-container process with one executor")
     ap.add_argument("--no-respawn", dest="respawn", action="store_false",
                     help="do not restart nodes that die (default: restart them)")
     ap.add_argument("--max-restarts", type=int, default=5,

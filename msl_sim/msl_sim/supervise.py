@@ -36,8 +36,8 @@ class ProcSpec:
         essential: the mission ends when this one exits (the simulator).
         stop_order: lower stops first.
         respawn: restart it when it exits while the mission runs.
-        command: ``command(k)`` gives the command of start k (k >= 1 for restarts);
-            None: ``cmd`` every time.
+        command: ``command(k)`` gives the command of start k (k >= 1 for restarts, and
+            k = 0 when ``cmd`` is empty); None: ``cmd`` every time.
         after_start: ``after_start(k)`` runs after start k (k >= 1), e.g. to restore state;
             it returns a note for the report ("" for none).
         start_delay: wall s to wait after the first start before the next process starts.
@@ -97,7 +97,11 @@ class Supervisor:
     # ------------------------------------------------------------ starting
     def _start(self, p: ProcSpec) -> None:
         k = p.starts
-        cmd = p.command(k) if (p.command is not None and k > 0) else p.cmd
+        if p.command is not None and (k > 0 or not p.cmd):
+            cmd = p.command(k)
+            p.cmd = p.cmd or cmd
+        else:
+            cmd = p.cmd
         mode = "a" if k > 0 else "w"
         with open(self.logs / f"{p.name}.log", mode) as fh:
             if k > 0:
