@@ -34,11 +34,16 @@
     verify_max_looks: 4
     verify_search_radius: 3.0
     refine_tolerance: 0.25
-    stall_time: 10.0
+    stall_time: 6.0
     stall_progress: 0.5
     max_stalls: 3
     block_ahead: 1.5
     backup_time: 1.0
+    peers:
+    - ''
+    peer_radius: 1.5
+    robot_radius: 0.2
+    robot_block_time: 15.0
     return_home: true
     gradient_wait: 0.25
     sensor_qos: best_effort

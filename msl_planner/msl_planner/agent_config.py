@@ -62,6 +62,12 @@ class AgentConfig:
         max_stalls: stalls per target before it is dropped as unreachable.
         block_ahead: m of plan ahead of the robot marked blocked on a stall.
         backup_time: s of reversing at half thrust 1 after a stall.
+        peers: names of the other robots whose ``/<peer>/pose`` the node follows ("" =
+            none); a stall with one within ``peer_radius`` m re-plans around it for
+            ``robot_block_time`` s and does not count towards ``max_stalls``.
+        peer_radius: m.
+        robot_radius: m, of every robot (cells within two radii of a peer are blocked).
+        robot_block_time: s a peer's cells stay blocked.
         return_home: when idle, drive back to the first pose (the deployment point).
         gradient_wait: wall s a pose waits for the gradient reading of its stamp
             before it is answered without it (node only; lockstep delivers the
@@ -104,11 +110,15 @@ class AgentConfig:
     verify_max_looks: int = 4
     verify_search_radius: float = 3.0
     refine_tolerance: float = 0.25
-    stall_time: float = 10.0
+    stall_time: float = 6.0
     stall_progress: float = 0.5
     max_stalls: int = 3
     block_ahead: float = 1.5
     backup_time: float = 1.0
+    peers: tuple[str, ...] = ("",)
+    peer_radius: float = 1.5
+    robot_radius: float = 0.2
+    robot_block_time: float = 15.0
     return_home: bool = True
     gradient_wait: float = 0.25
     sensor_qos: str = "best_effort"
@@ -119,7 +129,8 @@ class AgentConfig:
         """Raise :class:`ParameterError` naming the first bad field."""
         positive = ("confirm_radius", "thrust1", "turn_step", "dt", "heading_gain", "tol",
                     "throttle_s", "turn_in_place", "verify_turn", "verify_settle",
-                    "verify_approach", "verify_search_radius", "refine_tolerance", "stall_time")
+                    "verify_approach", "verify_search_radius", "refine_tolerance", "stall_time",
+                    "peer_radius", "robot_radius", "robot_block_time")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ParameterError(name, f"must be > 0, got {getattr(self, name)!r}")

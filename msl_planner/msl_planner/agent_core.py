@@ -52,6 +52,10 @@ from msl_runtime.contract import REPORT_LAG_S
 from msl_runtime.geometry import wrap_scalar
 from msl_runtime.grid import GridMap
 
+#: s; the agent plans around peers' poses stamped at least this long ago (delivered for
+#: certain in lockstep, so a run does not depend on the order messages arrive in).
+PEER_LAG_S = REPORT_LAG_S
+
 __all__ = ["AgentConfig", "Decision", "GradientSample", "MdpAgentCore", "Outcome", "Phase",
            "StepOutput", "Target", "TargetQueue", "check_report", "twist_towards"]
 
@@ -166,6 +170,9 @@ class MdpAgentCore:
         self.stalls = 0  # of the current target
         self.total_stalls = 0
         self.blocked: set[tuple[int, int]] = set()  # (row, col), for the current target
+        self.robot_blocked: dict[tuple[int, int], float] = {}  # (row, col) -> until (s)
+        self.robot_stalls = 0  # stalls of the current target with a peer robot beside
+        self.peers: dict[str, deque[tuple[float, float, float]]] = {}  # name -> (t, x, y)
         self._backup_left = 0
         self.decisions: list[Decision] = []
         self.home: tuple[float, float] | None = None  # the first pose: where it waits
@@ -215,6 +222,27 @@ class MdpAgentCore:
                 queued += self.offer_report(r)[0] is OfferResult.QUEUED
         return queued
 
+    def set_peer(self, name: str, t: float, x: float, y: float) -> None:
+        """A pose estimate (x, y m) of another robot, stamped ``t`` s (``peers``)."""
+        q = self.peers.setdefault(name, deque(maxlen=64))
+        if math.isfinite(x) and math.isfinite(y) and (not q or t > q[-1][0]):
+            q.append((float(t), float(x), float(y)))
+
+    def peer_positions(self, t: float) -> list[tuple[float, float]]:
+        """m, the latest pose of each peer stamped <= t - PEER_LAG_S (in lockstep those
+        have arrived for certain, so the run does not depend on arrival order)."""
+        out = []
+        for q in self.peers.values():
+            old = [(x, y) for (ts, x, y) in q if ts <= t - PEER_LAG_S + 1e-9]
+            if old:
+                out.append(old[-1])
+        return out
+
+    def _blocked_at(self, t: float) -> set[tuple[int, int]]:
+        """Cells planned as obstacles at ``t``: the target's stall cells and the cells of
+        robots met at a stall (until they expire)."""
+        return self.blocked | {c for c, until in self.robot_blocked.items() if until > t}
+
     def set_particles(self, xy: np.ndarray, t: float) -> None:
         """The latest particle cloud, (N, 2) m, stamped ``t`` s."""
         self.particles = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
@@ -242,8 +270,9 @@ class MdpAgentCore:
         self.goal = None
         self.look = None
         self.looks_done = 0
-        self.stalls = 0
+        self.stalls = self.robot_stalls = 0
         self.blocked = set()
+        self.robot_blocked = {}
         self._backup_left = 0
         self.watchdog.reset()
         self._recent.clear()
@@ -272,7 +301,7 @@ class MdpAgentCore:
             return self._lengths.from_point(x, y, [(t.x, t.y) for t in targets])
         return cost
 
-    def _ensure_plan(self, out: StepOutput, x: float, y: float) -> Plan | None:
+    def _ensure_plan(self, out: StepOutput, x: float, y: float, t: float = 0.0) -> Plan | None:
         """The plan to the current goal, taking the next target and planning as needed
         (dropping targets no path reaches)."""
         assert self.grid is not None
@@ -288,18 +317,22 @@ class MdpAgentCore:
                 self.phase = Phase.DRIVE
             p = self.plan
             if p is not None and p.target is target and p.map_version == self.map_version \
-                    and p.goal_xy == self.goal:
+                    and p.goal_xy == self.goal and p.blocked <= self._blocked_at(t):
                 return p
-            res = self._plan_to(out, target, x, y)
+            res = self._plan_to(out, target, x, y, t)
             if isinstance(res, Plan):
                 return res
             outcome = Outcome.REJECTED if res.startswith("goal") else Outcome.UNREACHABLE
             self._decide(out, outcome, target.x, target.y, res)
 
-    def _plan_to(self, out: StepOutput, target: Target, x: float, y: float) -> Plan | str:
+    def _plan_to(self, out: StepOutput, target: Target, x: float, y: float,
+                 t: float) -> Plan | str:
         """Plan to the goal around the blocked cells (without them if they cut it off)."""
         res: Plan | str = "no map"
-        for blocked in ([self.blocked, set()] if self.blocked else [set()]):
+        blocked_now = self._blocked_at(t)
+        here = self.grid.cell_at(x, y)
+        blocked_now.discard((here[1], here[0]) if here is not None else (-1, -1))
+        for blocked in ([blocked_now, set()] if blocked_now else [set()]):
             res = self.planner.plan(self.grid, target, self.map_version, self.goal, blocked)
             self.replans += 1
             if isinstance(res, Plan) and res.usable(self._start_state(res, x, y)):
@@ -308,7 +341,8 @@ class MdpAgentCore:
                 res = "no path from the robot's position on the map"
         if isinstance(res, str):
             return res
-        self.blocked = set(res.blocked)
+        if not res.blocked:
+            self.blocked, self.robot_blocked = set(), {}  # they cut the goal off: forget them
         self.plan = res
         self._path_key = None
         self.watchdog.reset()
@@ -378,6 +412,7 @@ class MdpAgentCore:
             self.home = (x, y)
         if self.grid is not None:
             self._act(out, x, y, yaw, t, reading)
+        out.events = [(lvl, key, f"[t={t:.1f} s] {text}") for lvl, key, text in out.events]
         return out
 
     def _act(self, out: StepOutput, x: float, y: float, yaw: float, t: float,
@@ -392,7 +427,7 @@ class MdpAgentCore:
             self._look_step(out, x, y, yaw, reading)
             return
         self._remember(x, y, yaw, t, reading)
-        plan = self._ensure_plan(out, x, y)
+        plan = self._ensure_plan(out, x, y, t)
         if plan is None:
             if not self._go_home(out, x, y, yaw, t) and self._path_key != ("idle",):
                 self._path_key = ("idle",)
@@ -560,28 +595,51 @@ class MdpAgentCore:
             else plan.cost_to_go(s)
         if not self.watchdog.update(t, cost):
             return
-        self.stalls += 1
         self.total_stalls += 1
         target = plan.target
-        if self.stalls >= self.cfg.max_stalls:
-            self._decide(out, Outcome.UNREACHABLE, target.x, target.y,
-                         f"no progress towards ({gx:.2f}, {gy:.2f}) for "
-                         f"{self.cfg.stall_time:.0f} s, {self.stalls} times (re-planned around "
-                         f"{len(self.blocked)} blocked cell(s))")
-            out.v = out.w = 0.0
-            return
-        ahead = plan.cells_ahead(s, self.cfg.block_ahead)
-        self.blocked |= set(ahead)
-        out.events.append(("warn", "stall",
-                           f"no progress towards ({gx:.2f}, {gy:.2f}) for "
-                           f"{self.cfg.stall_time:.0f} s (stall {self.stalls}): backing up and "
-                           f"re-planning around {len(ahead)} more blocked cell(s)"))
+        near = [(px, py) for px, py in self.peer_positions(t)
+                if math.hypot(px - x, py - y) <= self.cfg.peer_radius]
+        if near and self.robot_stalls < 2 * self.cfg.max_stalls:
+            # a robot in the way: plan around the cells it occupies for a while; this
+            # does not count towards dropping the target (the robot will move on)
+            self.robot_stalls += 1
+            cells = self._cells_near(near, 2.0 * self.cfg.robot_radius)
+            for c in cells:
+                self.robot_blocked[c] = t + self.cfg.robot_block_time
+            what = f"{len(near)} robot(s) in the way: re-planning around {len(cells)} cell(s)"
+        else:
+            self.stalls += 1
+            if self.stalls >= self.cfg.max_stalls:
+                self._decide(out, Outcome.UNREACHABLE, target.x, target.y,
+                             f"no progress towards ({gx:.2f}, {gy:.2f}) for "
+                             f"{self.cfg.stall_time:.0f} s, {self.stalls} times (re-planned "
+                             f"around {len(self.blocked)} blocked cell(s))")
+                out.v = out.w = 0.0
+                return
+            ahead = plan.cells_ahead(s, self.cfg.block_ahead)
+            self.blocked |= set(ahead)
+            what = f"re-planning around {len(ahead)} more blocked cell(s)"
+        out.events.append(("warn", "stall", f"no progress towards ({gx:.2f}, {gy:.2f}) for "
+                           f"{self.cfg.stall_time:.0f} s: backing up, {what}"))
         self._backup_left = max(round(self.cfg.backup_time / self.cfg.dt), 0)
         if self._backup_left > 0:
             self.phase = Phase.BACKUP
             out.v, out.w, out.mode = -0.5 * self.cfg.thrust1, 0.0, "backup"
         else:
             self.plan = None
+
+    def _cells_near(self, points: list[tuple[float, float]],
+                    radius: float) -> set[tuple[int, int]]:
+        """(row, col) of the free cells within ``radius`` m of any point (square test)."""
+        g = self.grid
+        out = set()
+        for px, py in points:
+            for dx in (-radius, 0.0, radius):
+                for dy in (-radius, 0.0, radius):
+                    c = g.cell_at(px + dx, py + dy)
+                    if c is not None and not g.grid[c[1], c[0]]:
+                        out.add((c[1], c[0]))
+        return out
 
     def _update_path(self, out: StepOutput, plan: Plan, s: int) -> None:
         key = (id(plan), s)

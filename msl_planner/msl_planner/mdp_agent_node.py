@@ -13,6 +13,7 @@ Subscribes (relative names resolve in the robot's namespace, default ``/mdp_agen
   stamped with the pose's stamp (lockstep), zero when idle;
 * ``gradient`` (GradientReading), with ``verify``: the reading of a pose's stamp is
   handled with that pose (a pose waits for it at most ``gradient_wait`` wall s);
+* ``/<peer>/pose`` of each of ``peers``: planned around when they block the way;
 * ``particles`` (PoseArray), only with ``action_selection:=qmdp``.
 
 Publishes ``cmd_vel`` (TwistStamped), ``plan`` (nav_msgs/Path, latched),
@@ -118,6 +119,9 @@ class MdpAgentNode(Node):
                                      sensor)
             wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(max(self.cfg.gradient_wait / 2, 0.01), self._drain, clock=wall)
+        for peer in (p for p in self.cfg.peers if p and p != self.robot):
+            self.create_subscription(PoseWithCovarianceStamped, C.robot_topic(peer, C.POSE),
+                                     lambda m, peer=peer: self._on_peer(peer, m), sensor)
         if self.cfg.action_selection == "qmdp":
             self.create_subscription(PoseArray, C.PARTICLES.name, self._on_particles,
                                      qos(C.PARTICLES.qos))
@@ -180,6 +184,10 @@ class MdpAgentNode(Node):
         xy = np.fromiter((c for p in msg.poses for c in (p.position.x, p.position.y)),
                          dtype=np.float64, count=2 * n).reshape(n, 2)
         self.core.set_particles(xy, from_time_msg(msg.header.stamp))
+
+    def _on_peer(self, peer: str, msg: PoseWithCovarianceStamped) -> None:
+        p = msg.pose.pose.position
+        self.core.set_peer(peer, from_time_msg(msg.header.stamp), float(p.x), float(p.y))
 
     def _on_gradient(self, msg: GradientReading) -> None:
         try:

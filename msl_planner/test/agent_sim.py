@@ -2,10 +2,11 @@
 
 :func:`run_agent` steps :class:`msl_sim.batch.BatchSim` in lockstep with one
 :class:`msl_planner.agent_core.MdpAgentCore` driving the scenario's last robot
-(the MDP agent; other robots stand still): the agent gets its own gradient
-reading of each tick, reports are handed in at their stamps (they take effect
-``REPORT_LAG_S`` later, as in the ROS graph), and confirmations attenuate their
-source ``CONFIRM_LAG_S`` after their stamp, as the simulator node does. The agent
+(the MDP agent; other robots stand still, and the agent gets their poses as
+peers): the agent gets its own gradient reading of each tick, reports are handed
+in at their stamps (they take effect ``REPORT_LAG_S`` later, as in the ROS
+graph), and confirmations attenuate their source ``CONFIRM_LAG_S`` after their
+stamp, as the simulator node does. The agent
 may plan on a different map than the world's (a blockage it does not know about).
 """
 
@@ -51,6 +52,7 @@ class AgentRun:
     decided_at: list[float] = field(default_factory=list)  # s, stamp of each decision
     attenuated: list[int] = field(default_factory=list)  # source index per confirmation (-1)
     trajectory: np.ndarray | None = None  # (T, 2) true positions of the agent
+    events: list[tuple[float, str, str]] = field(default_factory=list)  # (t, key, text)
     core: MdpAgentCore | None = None
 
     def outcomes(self) -> list[tuple[str, int, Outcome]]:
@@ -96,8 +98,12 @@ def run_agent(scn: Any, reports: list[Target], cfg: AgentConfig | None = None,
                                  world.ray_angles, world.ray_length, scn.sensors.noise_std)
         while pending and pending[0].received_s <= t + 1e-9:
             core.receive_report(pending.pop(0))
+        for i in range(r):  # the other robots' poses (the node's /<peer>/pose)
+            core.set_peer(sim.robot_names[i], t, float(sim.pose[0, i, 0]),
+                          float(sim.pose[0, i, 1]))
         x, y, yaw = (float(v) for v in sim.pose[0, r])
         out = core.step(x + pose_bias[0], y + pose_bias[1], yaw, t, reading)
+        run.events += [(t, key, text) for _, key, text in out.events]
         for d in out.decisions:
             run.decisions.append(d)
             run.decided_at.append(t)

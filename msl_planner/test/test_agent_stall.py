@@ -87,6 +87,19 @@ def test_target_behind_blocked_gaps_is_dropped_as_unreachable_and_the_next_serve
     assert run.core.total_stalls == 3
 
 
+def test_robot_standing_in_the_gap_is_planned_around_without_dropping_the_target() -> None:
+    # agent_0 stands still in the north gap; nothing on any map says so
+    scn = box_scenario(AGENT_MAP, SOURCES, (0, 0, 0), search_agents=1,
+                       starts=[[10.5, 10.5, 0.0], [4.5, 9.5, 0.0]])
+    run = run_agent(scn, [Target(16.5, 9.5, "agent_0", 0, 0.5, 0.9, 0.0)], ticks=6000,
+                    until_decisions=1)
+    assert run.outcomes() == [("agent_0", 0, Outcome.CONFIRMED)]
+    stalls = [text for _, key, text in run.events if key == "stall"]
+    assert stalls and all("robot(s) in the way" in s for s in stalls)  # not counted as
+    assert run.trajectory[:, 1].min() < 3.0  # stalls towards dropping; round by the south
+    assert run.attenuated == [0]
+
+
 def test_nearest_order_serves_the_closest_pending_report_first_fifo_the_oldest() -> None:
     room = "\n".join(["#" * 22] + ["#" + "." * 20 + "#"] * 14 + ["#" * 22])
     srcs = [{"x": x, "y": y, "intensity": 1.0, "profile": "gaussian", "spread": 1.5}

@@ -89,13 +89,14 @@ def _only(params: dict[str, object], names: set[str]) -> dict[str, object]:
     return {k: v for k, v in params.items() if k in names}
 
 
-def _recorder_supports_append() -> bool:
+def _recorder_supports_resume() -> bool:
+    """``msl-bag record --resume`` (continue a killed bag in its next file) is available."""
     try:
         out = subprocess.run(["msl-bag", "record", "--help"], capture_output=True, text=True,
                              timeout=60).stdout
     except (OSError, subprocess.TimeoutExpired):
         return False
-    return "--append" in out
+    return "--resume" in out
 
 
 class MissionPlan:
@@ -161,9 +162,9 @@ class MissionPlan:
 
         def command(k: int) -> list[str]:
             if self.info["recorder"]["append"] is None:
-                self.info["recorder"]["append"] = _recorder_supports_append()
+                self.info["recorder"]["append"] = _recorder_supports_resume()
             if self.info["recorder"]["append"]:
-                return [*base, "-o", str(bag), "--append"]
+                return [*base, "-o", str(bag), "--resume"]
             d = self.out / f"bag.{k}"
             self.info["recorder"]["restart_dirs"].append(str(d))
             return [*base, "-o", str(d)]
@@ -185,6 +186,7 @@ class MissionPlan:
             params["max_ticks"] = a.max_ticks
         if a.lockstep_timeout is not None:
             params["lockstep_timeout"] = a.lockstep_timeout
+        params.update(_only({"sensor_qos": self.sensor_qos}, declared("msl_sim", "sim")))
         return ProcSpec("sim", ["msl-sim", *ros_args(params)], essential=True, stop_order=0)
 
     def _localization(self, robots: list[str]) -> ProcSpec:
@@ -208,7 +210,7 @@ class MissionPlan:
         if _have("search-agent"):
             common: dict[str, object] = {
                 "strategy": strategy, "team_size": len(robots), "thrust1": s.robots.thrust1,
-                "turn_step": s.robots.turn_step, "dt": s.mission.dt,
+                "turn_step": s.robots.turn_step, "dt": s.mission.dt, "radius": s.robots.radius,
                 "confirm_radius": s.mission.confirm_radius, "seed": self.seed,
                 "sensor_qos": self.sensor_qos, "use_sim_time": True}
             self.info["search"] = {"strategy": strategy, "node": "search-agent",
@@ -227,10 +229,11 @@ class MissionPlan:
                   file=sys.stderr)
         self.info["search"] = {"strategy": "lawnmower", "node": "scripted-driver",
                                "requested": strategy, "note": why}
+        qos = _only({"sensor_qos": self.sensor_qos}, declared("msl_agents", "scripted_driver"))
         return [ProcSpec(f"search_{r}", ["scripted-driver", *ros_args({
             "pattern": "lawnmower", "team_index": k, "team_size": len(robots),
-            "speed": s.robots.thrust2, "report_sources": True, "use_sim_time": True}, ns=r)],
-            respawn=self.respawn) for k, r in enumerate(robots)]
+            "speed": s.robots.thrust2, "report_sources": True, "use_sim_time": True, **qos},
+            ns=r)], respawn=self.respawn) for k, r in enumerate(robots)]
 
     def _mdp(self) -> ProcSpec:
         a, s = self.args, self.scn
@@ -242,7 +245,9 @@ class MissionPlan:
         params: dict[str, object] = {
             "use_sim_time": True, "confirm_radius": s.mission.confirm_radius,
             "thrust1": s.robots.thrust1, "turn_step": s.robots.turn_step, "dt": s.mission.dt,
-            "order": a.order, "sensor_qos": self.sensor_qos}
+            "order": a.order, "sensor_qos": self.sensor_qos,
+            "peers": [r for r in s.robot_names() if r != C.MDP_AGENT] or [""],
+            "robot_radius": s.robots.radius}
         self.info["mdp_agent"] = {"node": "mdp-agent", "order": a.order}
         cmd = ["mdp-agent", *ros_args(params, ns=C.MDP_AGENT)]
         return ProcSpec("mdp_agent", cmd, respawn=self.respawn)
@@ -270,11 +275,12 @@ def attach_restores(plan: MissionPlan, watcher: Any) -> None:
                     **plan.info["mdp_resumes"][-1]))
 
 
-def run(plan: MissionPlan, env: dict[str, str], wall_limit: float) -> tuple[int, Supervisor]:
+def run(plan: MissionPlan, env: dict[str, str], wall_limit: float
+        ) -> tuple[int, Supervisor, Any]:
     """Start the processes, keep them alive, wait for the simulator, stop the rest;
-    returns the simulator's exit code and the supervisor."""
+    returns the simulator's exit code, the supervisor and the (closed) watcher."""
     watcher = None
-    if plan.respawn:
+    if plan.respawn or plan.args.watch:
         from msl_sim.mission_watch import MissionWatcher
 
         localized = plan.scn.robot_names() if plan.args.localization == "pf" else []
@@ -306,16 +312,19 @@ def run(plan: MissionPlan, env: dict[str, str], wall_limit: float) -> tuple[int,
         signal.signal(signal.SIGTERM, old_term)
     sim = next(p for p in plan.procs if p.essential)
     code = sim.proc.returncode if sim.proc else 1
-    return (130 if interrupted and code == 0 else code), sup
+    return (130 if interrupted and code == 0 else code), sup, watcher
 
 
-def complete_report(out: Path, plan: MissionPlan, sup: Supervisor) -> None:
+def complete_report(out: Path, plan: MissionPlan, sup: Supervisor,
+                    watcher: Any = None) -> None:
     """Add what msl-mission knows to the simulator's report.json: restarts, strategy,
-    MDP agent, recorder."""
+    MDP agent, recorder, what became of every report."""
     path = out / "report.json"
     if not path.exists():
         return
     rep = json.loads(path.read_text())
+    if watcher is not None:
+        rep["report_outcomes"] = watcher.outcomes(plan.scn.mission.confirm_radius)
     rep["restarts"] = sup.restart_records()
     rep["search"] = plan.info.get("search")
     rep["mdp"] = plan.info.get("mdp_agent")
@@ -357,6 +366,11 @@ def _summary(out: Path) -> str:
         lines.append(f"    source at ({s['x']:.1f}, {s['y']:.1f}) I={s['intensity']:.2f}: "
                      f"reported {_t(s['reported_at_s'])}, confirmed {_t(s['confirmed_at_s'])}"
                      f"{err}")
+    ro = rep.get("report_outcomes")
+    if ro:
+        lines.append(f"  reports {ro['reports']}: confirmed {ro['confirmed']}, rejected "
+                     f"{ro['rejected']}, unreachable {ro['unreachable']}, merged as duplicates "
+                     f"{ro['merged']}, pending at the end {ro['pending']}")
     for rj in rep.get("rejections", []):
         lines.append(f"    {rj['kind']} {rj['report_robot']}#{rj['report_id']} at "
                      f"({rj['x']:.1f}, {rj['y']:.1f}) at {rj['t']:.1f} s: {rj['reason']}")
@@ -414,6 +428,9 @@ def _parser() -> argparse.ArgumentParser:
                          "agent) in one msl-container process with one executor")
     ap.add_argument("--no-respawn", dest="respawn", action="store_false",
                     help="do not restart nodes that die (default: restart them)")
+    ap.add_argument("--no-watch", dest="watch", action="store_false",
+                    help="without respawn: do not watch reports and decisions either (no "
+                         "report_outcomes in report.json)")
     ap.add_argument("--max-restarts", type=int, default=5,
                     help="restarts per process at most (default 5)")
     ap.add_argument("--domain-id", type=int, default=None,
@@ -468,8 +485,8 @@ def main(argv: list[str] | None = None) -> int:
         env["ROS_DOMAIN_ID"] = str(claim.domain_id)
     try:
         print(f"msl-mission: {scn.summary()} -> {out} (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']})")
-        code, sup = run(plan, env, args.wall_limit)
-        complete_report(out, plan, sup)
+        code, sup, watcher = run(plan, env, args.wall_limit)
+        complete_report(out, plan, sup, watcher)
     finally:
         if claim is not None:
             claim.release()

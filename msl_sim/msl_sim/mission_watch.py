@@ -119,6 +119,34 @@ class MissionWatcher:
         st = self.status
         return None if st is None else round(float(st.sim_time_s), 6)
 
+    def outcomes(self, radius: float, robot: str = C.MDP_AGENT) -> dict[str, Any]:
+        """What became of every report seen on /sources/reported, for the report.
+
+        A report is ``confirmed`` / ``rejected`` / ``unreachable`` when a decision of
+        ``robot`` names it (report_robot, report_id); ``merged`` when it lies within
+        ``radius`` m of a decided report (the agent merged it as a duplicate);
+        ``pending`` otherwise (still queued, or in the inbox, when the mission ended).
+        """
+        with self._lock:
+            reports, decisions = list(self.reports), [d for d in self.decisions
+                                                      if d["robot"] == robot]
+        by_id = {(d["report_robot"], d["report_id"]): d for d in decisions}
+        names = {1: "confirmed", 2: "rejected", 3: "unreachable"}
+        counts = dict.fromkeys(("confirmed", "rejected", "unreachable", "merged", "pending"), 0)
+        decided = [r for r in reports if (r["robot"], r["id"]) in by_id]
+        pending = []
+        for r in reports:
+            d = by_id.get((r["robot"], r["id"]))
+            if d is not None:
+                counts[names.get(d["status"], "rejected")] += 1
+            elif any(((r["x"] - q["x"]) ** 2 + (r["y"] - q["y"]) ** 2) ** 0.5 < radius
+                     for q in decided):
+                counts["merged"] += 1
+            else:
+                counts["pending"] += 1
+                pending.append({k: r[k] for k in ("robot", "id", "x", "y", "stamp_s")})
+        return {"reports": len(reports), **counts, "pending_reports": pending}
+
     def write_resume(self, path: Path, robot: str = C.MDP_AGENT) -> dict[str, int]:
         """Write the MDP agent's resume file: its decisions so far and every report.
 
