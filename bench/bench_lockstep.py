@@ -10,10 +10,17 @@ Measures, in one run on this machine:
 2. lockstep ticks/s of ``msl-sim`` with 1, 3 and 8 robots driven by the
    scripted driver (one process serving all robots), perfect localization,
    with ``msl-bag record`` recording every topic;
+3. with ``--team``: the real team through ``msl-mission`` (one process per search
+   agent, the localization node with a particle filter per robot, the MDP agent,
+   the recorder) for 3 and 8 search agents, in four layouts: separate processes
+   or one ``msl-container`` process (``--single-process``), each with rclpy's
+   SingleThreadedExecutor or ``rclpy.experimental.EventsExecutor``
+   (``MSL_EXECUTOR``);
 
 and prints ticks/s next to the round-trip rate and their ratio.
 
-Usage: ``python bench/bench_lockstep.py [--ticks 1000] [--robots 1 3 8] [--no-record]``
+Usage: ``python bench/bench_lockstep.py [--ticks 1000] [--robots 1 3 8] [--no-record]``,
+``python bench/bench_lockstep.py --team [--ticks 600] [--robots 3 8]``
 (source ``ros2_ws/env.sh`` first).
 """
 
@@ -56,20 +63,21 @@ def pingpong(n: int, domain: int) -> float:
         echo.wait(timeout=10)
 
 
-def scenario_with(robots: int, tmp: Path) -> Path:
-    """The default mission with ``robots`` search agents and no timeout in sight."""
+def scenario_with(robots: int, tmp: Path, mdp: bool = False) -> Path:
+    """The default mission with ``robots`` search agents (and the MDP agent) and no
+    timeout in sight."""
     from msl_sim.scenario import find_scenario
 
     data = yaml.safe_load(find_scenario("default_mission").read_text())
     data.setdefault("robots", {})
     data["robots"]["search_agents"] = robots
-    data["robots"]["mdp_agent"] = False
+    data["robots"]["mdp_agent"] = mdp
     data["robots"].pop("starts", None)
     data.setdefault("mission", {})
     data["mission"]["max_time"] = 1e6
     data["mission"]["coverage_goal"] = 1.0
-    data["name"] = f"bench_{robots}"
-    p = tmp / f"bench_{robots}.yaml"
+    data["name"] = f"bench_{robots}{'_mdp' if mdp else ''}"
+    p = tmp / f"{data['name']}.yaml"
     p.write_text(yaml.safe_dump(data))
     return p
 
@@ -116,20 +124,67 @@ def lockstep(robots: int, ticks: int, record: bool, domain: int, tmp: Path) -> d
     return result
 
 
+#: (label, msl-mission arguments, MSL_EXECUTOR) of the --team layouts
+LAYOUTS = (("processes, SingleThreadedExecutor", [], "single"),
+           ("processes, EventsExecutor", [], "events"),
+           ("one container, SingleThreadedExecutor", ["--single-process"], "single"),
+           ("one container, EventsExecutor", ["--single-process"], "events"))
+
+
+def team(robots: int, ticks: int, record: bool, domain: int, tmp: Path, layout: list[str],
+         executor: str) -> dict:
+    """The real team through msl-mission for ``ticks`` ticks; ticks/s and health."""
+    env = _env(domain)
+    env["MSL_EXECUTOR"] = executor
+    scn = scenario_with(robots, tmp, mdp=True)
+    out = tmp / f"team_{robots}_{executor}_{len(layout)}"
+    cmd = ["msl-mission", str(scn), "-o", str(out), "--overwrite", "--localization", "pf",
+           "--max-ticks", str(ticks), "--no-respawn", "--lockstep-timeout", "5.0",
+           "--domain-id", str(domain), *layout]
+    if not record:
+        cmd.append("--no-record")
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=3600)
+    rep = json.loads((out / "report.json").read_text())
+    if proc.returncode != 0:
+        print(proc.stdout[-2000:], proc.stderr[-2000:], file=sys.stderr)
+    return {"robots": robots, "ticks": rep["ticks"], "ticks_per_s": rep["ticks_per_s"],
+            "timeouts": rep.get("lockstep_timeouts"), "lost": rep.get("lost_robots", [])}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--ticks", type=int, default=1000)
     ap.add_argument("--robots", type=int, nargs="+", default=[1, 3, 8])
     ap.add_argument("--pings", type=int, default=3000)
     ap.add_argument("--no-record", dest="record", action="store_false")
+    ap.add_argument("--team", action="store_true",
+                    help="the real team through msl-mission in four layouts (see above)")
     ap.add_argument("--nice-recorder", type=int, default=19,
                     help="run the recorder under `nice -n N` (it has deep queues and can lag)")
     args = ap.parse_args()
     if args.nice_recorder:
         NICE[:] = ["nice", "-n", str(args.nice_recorder)]
-    domain = 150 + os.getpid() % 50
+    from msl_sim.domains import claim_domain
+
+    claim = claim_domain()
+    domain = claim.domain_id
     rt = pingpong(args.pings, domain)
-    print(f"raw rclpy round trip (2 processes): {rt:8.0f} round trips/s")
+    print(f"raw rclpy round trip (2 processes): {rt:8.0f} round trips/s  "
+          f"(load average {os.getloadavg()[0]:.1f})")
+    if args.team:
+        with tempfile.TemporaryDirectory() as d:
+            for n in args.robots:
+                for label, layout, executor in LAYOUTS:
+                    r = team(n, args.ticks, args.record, domain, Path(d), layout, executor)
+                    print(f"team, {n} search agents + MDP agent + localization (pf)"
+                          f"{' + recorder' if args.record else ''}, {label}: "
+                          f"{r['ticks_per_s']:6.1f} ticks/s = {r['ticks_per_s'] / rt:6.3f} x "
+                          f"round trip ({r['ticks']} ticks, {r['timeouts']} timeouts, load "
+                          f"{os.getloadavg()[0]:.1f})", flush=True)
+        rt2 = pingpong(args.pings, domain)
+        print(f"raw rclpy round trip again: {rt2:8.0f} round trips/s")
+        claim.release()
+        return 0
     with tempfile.TemporaryDirectory() as d:
         for n in args.robots:
             r = lockstep(n, args.ticks, args.record, domain, Path(d))
