@@ -102,12 +102,14 @@ def test_killed_recorder_is_respawned_into_the_same_bag(ros_env, ros, tmp_path):
     _check(rep, "recorder", text)
     rec = rep["recorder"]
     assert rec["restarts"] == 1
-    from msl_sim.bag.reader import BagReader
+    bag = tmp_path / "m" / "bag"
+    if rec["appended"]:  # msl-bag record --resume: the next file of the same bag
+        import yaml
 
-    bags = [tmp_path / "m" / "bag"] if rec["appended"] else [Path(d) for d in
-                                                            rec["restart_dirs"]]
-    for bag in bags:
-        assert any(bag.glob("*.mcap")), bag
-    if rec["appended"]:
-        with BagReader(bags[0]) as reader:
-            assert len(reader.metadata().files) >= 2
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())
+        assert len(meta["rosbag2_bagfile_information"]["relative_file_paths"]) >= 2
+    else:  # an older recorder: the restart records into bag.1 beside it
+        assert [Path(d).name for d in rec["restart_dirs"]] == ["bag.1"]
+        assert (Path(rec["restart_dirs"][0]) / "metadata.yaml").exists()
+    assert any(bag.glob("*.mcap"))
+    assert "recorder restarted 1 time(s)" in text
