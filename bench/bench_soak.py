@@ -16,7 +16,7 @@ Afterwards it prints and writes (``soak.json`` in ``--out``):
   the simulator's and the localization node's topics, plus the re-sent first
   tick) minus messages in the bag;
 * RSS of every process after the warm-up (``--warmup`` of the run) and at the
-  end, and the growth in %.
+  end, and the growth in %; CPU ms per tick of every process.
 
 Usage (source ``ros2_ws/env.sh``): ``python bench/bench_soak.py`` (10,000 ticks, 8
 agents, tens of minutes on a loaded 2-core machine); ``--ticks 1500 --agents 3``
@@ -55,6 +55,15 @@ def soak_scenario(agents: int, ticks: int, path: Path) -> Path:
     return path
 
 
+def cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of a process so far (None if it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def rss_kib(pid: int) -> int | None:
     """VmRSS of a process in KiB (None if it is gone)."""
     try:
@@ -73,6 +82,7 @@ class RssSampler(threading.Thread):
         super().__init__(daemon=True)
         self.out, self.every = out, every
         self.samples: list[tuple[float, dict[str, int]]] = []
+        self.cpu: dict[str, float] = {}  # CPU s of each process at its last sample
         self.stop = threading.Event()
 
     def run(self) -> None:
@@ -84,6 +94,10 @@ class RssSampler(threading.Thread):
                 continue
             row = {name: rss_kib(p["pid"]) for name, p in procs.items() if p.get("pid")}
             self.samples.append((time.monotonic() - t0, {k: v for k, v in row.items() if v}))
+            for name, p in procs.items():
+                c = cpu_s(p["pid"]) if p.get("pid") else None
+                if c is not None:
+                    self.cpu[name] = c
 
 
 def growth(samples: list[tuple[float, dict[str, int]]], warmup: float) -> dict[str, dict]:
@@ -146,6 +160,8 @@ def run(agents: int, ticks: int, out: Path, every: float, warmup: float,
            "restarts": rep.get("restarts", []), "recorder_loss_total": sum(loss.values()),
            "recorder_loss": {k: v for k, v in loss.items() if v},
            "rss": growth(sampler.samples, warmup), "samples": len(sampler.samples),
+           "cpu_ms_per_tick": {k: round(1000.0 * v / max(rep["ticks"], 1), 2)
+                               for k, v in sorted(sampler.cpu.items())},
            "loadavg_start": uptime0, "loadavg_end": os.getloadavg(),
            "exit_code": proc.returncode, "sources_confirmed": rep["sources_confirmed"],
            "false_confirmations": rep.get("false_confirmations")}
@@ -177,6 +193,8 @@ def main() -> int:
     for name, g in sorted(res["rss"].items()):
         print(f"    {name:16s} {g['rss_after_warmup_mib']:7.1f} -> {g['rss_end_mib']:7.1f} MiB "
               f"(peak {g['rss_peak_mib']:.1f}), {g['growth_pct']:+.1f} %")
+    print("  CPU per tick (ms, start-up included): " + ", ".join(
+        f"{k} {v:.1f}" for k, v in res["cpu_ms_per_tick"].items()))
     print(f"  {out / 'soak.json'}")
     return 0
 

@@ -1,10 +1,12 @@
 """msl-mission respawns a node killed mid-mission (SIGKILL), and the mission still ends
 with every source confirmed; report.json lists the restart.
 
-Each test runs the default mission, waits (on /mission/status) until it is well
-under way, kills one process by its pid from ``processes.json`` and waits for
-the mission to end. The kill point is a sim time, so nothing depends on the
-machine's speed.
+Each test runs the default mission's world, waits (on /mission/status) until it is
+well under way, kills one process by its pid from ``processes.json`` and waits for
+the mission to end. The kill lands at a tick that depends on the machine's speed,
+so the mission gets 300 s of sim time instead of 120 (the scripted lawnmower
+searchers need up to ~115 s for both sources with the particle filter): the test
+checks the respawn, not how fast the search is.
 """
 
 from __future__ import annotations
@@ -36,11 +38,24 @@ def _status_probe(ros: object) -> dict:
     return seen
 
 
+def _default_mission_with_time(tmp: Path) -> Path:
+    import yaml
+
+    from msl_sim.scenario import find_scenario
+
+    data = yaml.safe_load(find_scenario("default_mission").read_text())
+    data["mission"]["max_time"] = 300.0
+    path = tmp / "default_mission_300s.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
 def _mission_with_a_kill(ros_env: dict, ros: object, out: Path, victim: str, kill_tick: int,
                          extra: list[str]) -> tuple[dict, str]:
     seen = _status_probe(ros)
     log = open(out.parent / f"{out.name}.log", "w")
-    proc = subprocess.Popen(["msl-mission", "default_mission", "-o", str(out), *extra],
+    scn = _default_mission_with_time(out.parent)
+    proc = subprocess.Popen(["msl-mission", str(scn), "-o", str(out), *extra],
                             env=ros_env, stdout=log, stderr=subprocess.STDOUT, text=True)
     try:
         assert spin_until(ros, lambda: seen["tick"] >= kill_tick or proc.poll() is not None,
