@@ -106,8 +106,8 @@ class _Robot:
 class LocalizationNode(Node):
     """See the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__(NODE_NAME)
+    def __init__(self, **node_kwargs: object) -> None:  # e.g. cli_args (msl-container)
+        super().__init__(NODE_NAME, **node_kwargs)
         P.declare(self, LocalizationConfig)
         self.cfg: LocalizationConfig = P.read(self, LocalizationConfig)
         self.filter_cfg = self.cfg.filter_config()
