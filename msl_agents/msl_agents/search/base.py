@@ -121,6 +121,23 @@ class SearchStrategy(abc.ABC):
         """
 
 
+def robot_streams(rng: np.random.Generator, env: SearchEnv) -> list[np.random.Generator]:
+    """One Generator per served robot, derived from ``rng`` and the robot's team index.
+
+    Every process of a mission gets a Generator seeded the same way; drawing
+    robot ``r``'s random numbers from ``default_rng([s, team_index[r]])`` (``s``
+    one draw from ``rng``) makes a robot's decisions the same whether one
+    process serves the whole team or one process serves each robot.
+    """
+    s = int(rng.integers(0, 2**63 - 1))
+    return [np.random.default_rng([s, int(i)]) for i in env.team_index]
+
+
+def draw(streams: list[np.random.Generator], n_worlds: int, fn: str, *args: float) -> np.ndarray:
+    """(W, R) draws of ``Generator.<fn>(*args, size=W)`` from each robot's stream."""
+    return np.stack([getattr(g, fn)(*args, size=n_worlds) for g in streams], axis=1)
+
+
 class Detection(NamedTuple):
     """One source a detector decided it has found (to publish on ``/sources/reported``)."""
 

@@ -1,0 +1,341 @@
+"""The headless mission runner: a whole mission in lockstep on ``msl_sim.batch.BatchSim``.
+
+One batch is one :class:`~msl_sim.world.World` with ``W`` simulated worlds;
+each *group* of worlds is driven by one search-strategy instance (so several
+strategies can share one batch on the same world, or one strategy can run
+many worlds). Per tick ``k`` (stamp ``t_k = k · dt``) it does what the ROS
+graph does, in the simulator node's order of random draws:
+
+1. ``sense_gradient()`` then ``sense_beacons()`` (the simulator publishes the
+   readings stamped ``t_k``; concentrations pass through float32 as in
+   ``GradientReading``, yaw through a quaternion as in the pose messages);
+   the pose estimate is the ground truth (``perfect``) or the particle
+   filter's (``pf``).
+2. Search agents: merge peers' coverage copies stamped ``s <= t_k −
+   COVERAGE_LAG_S``, mark their own cells, see the sources reported
+   (confirmed) up to ``t_k − REPORT_LAG_S`` (``− CONFIRM_LAG_S``), act, run the
+   detector (its detections are reports stamped ``t_k``), publish changed
+   coverage copies at most every ``COVERAGE_PERIOD_S``.
+3. The MDP agent of each world (:class:`msl_planner.agent_core.MdpAgentCore`)
+   queues the reports stamped ``<= t_k − REPORT_LAG_S`` and answers the pose
+   stamped ``t_k``; a confirmation is stamped ``t_k``.
+4. The simulator closes the tick: the referee scores reports due at ``t_k``
+   from their stamps, confirmations stamped ``<= t_k − CONFIRM_LAG_S``
+   attenuate their source (``BatchSim.confirm``) and are scored from their
+   stamps, then ``step`` draws the odometry noise, and the referee observes
+   the new poses and decides termination.
+
+A world that terminated stops (zero commands, nothing scored). With ``W = 1``
+and the simulator Generator ``default_rng(seed)`` (:func:`run_mission`) the
+draws are exactly the simulator node's, so the report reproduces the ROS
+graph's. Worlds of a larger batch share one Generator: each is a valid
+independent mission, reproducible by re-running the same batch.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from msl_agents.benchmark.detectors import make_detector
+from msl_agents.benchmark.lagged import Lagged, TeamCoverage, stamp_s
+from msl_agents.search import registry
+from msl_agents.search.base import (
+    Detection,
+    RaySpec,
+    RobotLimits,
+    SearchEnv,
+    SearchObs,
+    SearchStrategy,
+    SourceDetector,
+)
+from msl_planner.agent_core import AgentConfig, MdpAgentCore, Target
+from msl_runtime import contract as C
+
+#: Stream ids mixed with the mission seed for the agents' Generators
+#: (``default_rng([seed, stream])``); the simulator uses ``default_rng(seed)``.
+STRATEGY_STREAM = 1
+DETECTOR_STREAM = 2
+LOCALIZATION_STREAM = 3
+
+
+@dataclass
+class Group:
+    """One strategy instance and the worlds of the batch it drives."""
+
+    name: str
+    strategy: SearchStrategy
+    worlds: np.ndarray  # (W_g,) world indices
+    detector: SourceDetector
+    label: dict[str, Any] = field(default_factory=dict)  # extra report fields
+
+
+def with_team(scenario: Any, n_search: int) -> Any:
+    """The scenario with ``n_search`` search agents (same world, start and limits)."""
+    return replace(scenario, robots=replace(scenario.robots, search_agents=int(n_search),
+                                            starts=None))
+
+
+def _yaw_via_quaternion(yaw: np.ndarray) -> np.ndarray:
+    """The yaw a pose message carries (z = sin(yaw/2), w = cos(yaw/2) -> atan2), like
+    msl_runtime.msgconv, element by element with ``math`` for bit-equality."""
+    out = np.empty_like(yaw)
+    flat, dst = yaw.ravel(), out.ravel()
+    for i, a in enumerate(flat.tolist()):
+        z, w = math.sin(a / 2.0), math.cos(a / 2.0)
+        dst[i] = math.atan2(2.0 * (w * z), 1.0 - 2.0 * (z * z))
+    return out
+
+
+class MissionBatch:
+    """One batch of missions on one scenario (see the module docstring).
+
+    Args:
+        scenario: a validated :class:`msl_sim.scenario.Scenario`.
+        groups: ``(strategy name, number of worlds, constructor kwargs)`` per group.
+        seed: mission seed: the simulator Generator is ``default_rng(seed)``, the
+            agents' ``default_rng([seed, stream])``.
+        localization: ``perfect`` (pose = ground truth) or ``pf`` (particle filters).
+        detector: name for :func:`msl_agents.benchmark.detectors.make_detector`.
+        max_ticks: stop after this many ticks (0: the scenario's max_time).
+    """
+
+    def __init__(self, scenario: Any, groups: list[tuple[str, int, dict]], seed: int,
+                 localization: str = "perfect", detector: str = "peak",
+                 max_ticks: int = 0) -> None:
+        from msl_sim.batch import BatchSim
+        from msl_sim.referee import Referee
+        from msl_sim.world import World
+
+        if localization not in ("perfect", "pf"):
+            raise ValueError(f"localization must be 'perfect' or 'pf', got {localization!r}")
+        self.scn = scenario
+        self.seed = int(seed)
+        self.localization = localization
+        self.world = World(scenario)
+        self.names = scenario.robot_names()
+        self.n_search = scenario.robots.search_agents
+        self.mdp = scenario.robots.mdp_agent
+        self.W = sum(n for _, n, _ in groups)
+        self.R = len(self.names)
+        self.sim = BatchSim(self.world, self.W, self.R, np.random.default_rng(self.seed))
+        self.dt = scenario.mission.dt
+        self.max_ticks = int(max_ticks)
+        m = scenario.mission
+        self.referees = [Referee(self.world, list(self.names), m.confirm_radius,
+                                 m.coverage_goal, m.max_time) for _ in range(self.W)]
+        self.env = self._env()
+        self.groups = self._groups(groups, detector)
+        self.cov = TeamCoverage(self.world.grid, self.W, self.n_search,
+                                C.COVERAGE_LAG_S, C.COVERAGE_PERIOD_S)
+        self.reports: Lagged[tuple[int, Detection]] = Lagged(C.REPORT_LAG_S)  # for the sim
+        self.mdp_inbox: Lagged[tuple[int, Detection]] = Lagged(C.REPORT_LAG_S)
+        self.seen_reports: Lagged[tuple[int, float, float]] = Lagged(C.REPORT_LAG_S)
+        self.decisions: Lagged[tuple[int, float, float]] = Lagged(C.CONFIRM_LAG_S)
+        self.seen_confirms: Lagged[tuple[int, float, float]] = Lagged(C.CONFIRM_LAG_S)
+        self.known: list[list[tuple[float, float]]] = [[] for _ in range(self.W)]
+        self.declared: list[list[tuple[float, float, float, str]]] = [[] for _ in range(self.W)]
+        self.cores = [self._mdp_core() for _ in range(self.W)] if self.mdp else []
+        self.done = np.zeros(self.W, dtype=bool)
+        self.path_len = np.zeros(self.W)
+        self.loc = self._localization()
+        self.tick = 0
+
+    # ------------------------------------------------------------ set-up
+    def _env(self) -> SearchEnv:
+        s, w = self.scn, self.world
+        limits = RobotLimits(w.thrust1, w.thrust2, w.max_omega, w.dt, w.radius)
+        rays = RaySpec(np.asarray(w.ray_angles, dtype=float), float(w.ray_length),
+                       float(s.sensors.noise_std))
+        return SearchEnv(w.grid_map, limits, rays, 1, self.n_search,
+                         tuple(range(self.n_search)), self.n_search)
+
+    def _groups(self, groups: list[tuple[str, int, dict]], detector: str) -> list[Group]:
+        out, w0 = [], 0
+        for name, n, kw in groups:
+            strat = registry.make(name, **(kw or {}))
+            env = self.env._replace(n_worlds=n)
+            strat.reset(env, np.random.default_rng([self.seed, STRATEGY_STREAM]))
+            det = make_detector(detector)
+            det.reset(env, np.random.default_rng([self.seed, DETECTOR_STREAM]))
+            out.append(Group(name, strat, np.arange(w0, w0 + n), det))
+            w0 += n
+        return out
+
+    def _mdp_core(self) -> MdpAgentCore:
+        s = self.scn
+        core = MdpAgentCore(AgentConfig(confirm_radius=s.mission.confirm_radius,
+                                        thrust1=s.robots.thrust1, turn_step=s.robots.turn_step,
+                                        dt=s.mission.dt))
+        core.set_map(self.world.grid_map)
+        return core
+
+    def _localization(self) -> Any:
+        if self.localization == "perfect":
+            return None
+        from msl_agents.benchmark.localization import BatchLocalization
+
+        return BatchLocalization(self.scn, self.world, self.W, self.R,
+                                 np.random.default_rng([self.seed, LOCALIZATION_STREAM]))
+
+    # ------------------------------------------------------------ one tick
+    def _sense(self, t: float) -> tuple[Any, np.ndarray]:
+        grad = self.sim.sense_gradient()
+        beac = self.sim.sense_beacons()
+        if self.loc is None:
+            pose = self.sim.pose.copy()
+        else:
+            pose = self.loc.update(t, self.sim.odom, beac)
+            for w in np.flatnonzero(~self.done):
+                for r, name in enumerate(self.names):
+                    self.referees[w].on_pose_estimate(name, (pose[w, r, 0], pose[w, r, 1]),
+                                                      (self.sim.pose[w, r, 0],
+                                                       self.sim.pose[w, r, 1]))
+        pose[..., 2] = _yaw_via_quaternion(pose[..., 2])
+        return grad, pose
+
+    def _known_sources(self, t: float) -> np.ndarray:
+        for _, (w, x, y) in self.seen_reports.due(t) + self.seen_confirms.due(t):
+            self.known[w].append((x, y))
+        m = max((len(k) for k in self.known), default=0)
+        out = np.full((self.W, m, 2), np.nan)
+        for w, k in enumerate(self.known):
+            if k:
+                out[w, :len(k)] = k
+        return out
+
+    def _search_step(self, t: float, grad: Any, pose: np.ndarray) -> np.ndarray:
+        S = self.n_search
+        cmd = np.zeros((self.W, self.R, 2))
+        if S == 0:
+            return cmd
+        rays = grad.concentration[:, :S].astype(np.float32).astype(np.float64)
+        center = grad.center[:, :S].astype(np.float32).astype(np.float64)
+        p = pose[:, :S]
+        active = np.broadcast_to(~self.done[:, None], (self.W, S)).copy()
+        self.cov.merge_due(t)
+        self._mark(p, grad.obstacle[:, :S], active)
+        known = self._known_sources(t)
+        for g in self.groups:
+            ws = g.worlds
+            obs = SearchObs(t, p[ws], rays[ws], grad.obstacle[ws, :S], center[ws],
+                            self.cov.copies[ws], known[ws], active[ws])
+            cmd[ws, :S] = np.where(obs.active[..., None], g.strategy.act(obs), 0.0)
+            for det in g.detector.update(obs):
+                w = int(ws[det.world])
+                if self.done[w]:
+                    continue
+                d = det._replace(world=w)
+                self.reports.offer(t, (w, d))
+                self.mdp_inbox.offer(t, (w, d))
+                self.seen_reports.offer(t, (w, d.x, d.y))
+                self.declared[w].append((d.x, d.y, t, self.names[d.robot]))
+        self.cov.publish_due(t)
+        return cmd
+
+    def _mark(self, p: np.ndarray, obstacle: np.ndarray, active: np.ndarray) -> None:
+        """Mark the robot's cell and the free cells its rays end in, from the estimate."""
+        w = self.world
+        ang = p[..., 2:3] + w.ray_angles  # (W, S, K)
+        ends = p[..., None, :2] + w.ray_length * np.stack([np.cos(ang), np.sin(ang)], -1)
+        pts = np.concatenate([p[..., None, :2], ends], axis=2)  # (W, S, K+1, 2)
+        cr = w.cell_of(pts)
+        on = (cr[..., 0] >= 0) & w.free_mask[np.maximum(cr[..., 1], 0), np.maximum(cr[..., 0], 0)]
+        valid = on & active[..., None]
+        valid[..., 1:] &= ~obstacle
+        self.cov.mark(cr[..., 1] * w.cols + cr[..., 0], valid)
+
+    def _mdp_step(self, t: float, pose: np.ndarray, cmd: np.ndarray) -> None:
+        if not self.mdp:
+            return
+        for stamp, (w, d) in self.mdp_inbox.due(t):
+            self.cores[w].offer_report(Target(d.x, d.y, report_robot=self.names[d.robot],
+                                              position_std=d.position_std,
+                                              concentration=d.concentration,
+                                              received_s=stamp))
+        r = self.R - 1
+        for w in np.flatnonzero(~self.done):
+            x, y, yaw = (float(v) for v in pose[w, r])
+            out = self.cores[w].step(x, y, yaw, t)
+            cmd[w, r] = (out.v, out.w)
+            if out.confirmed is not None:
+                self.decisions.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
+                self.seen_confirms.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
+
+    def _advance(self, t: float, cmd: np.ndarray) -> None:
+        for stamp, (w, d) in self.reports.due(t):
+            if not self.done[w]:
+                self.referees[w].on_report(self.names[d.robot], d.x, d.y, stamp)
+        for stamp, (w, x, y) in self.decisions.due(t):
+            if not self.done[w]:
+                idx = self.sim.confirm(w, np.array([x, y]))
+                self.referees[w].on_confirmation(C.MDP_AGENT, x, y, stamp, int(idx))
+        before = self.sim.pose[..., :2].copy()
+        cmd[self.done] = 0.0
+        res = self.sim.step(cmd)
+        if self.loc is not None:
+            self.loc.predict(res)
+        step = np.hypot(*(self.sim.pose[..., :2] - before).transpose(2, 0, 1))
+        self.path_len += np.where(self.done, 0.0, step[:, : self.n_search].sum(axis=1))
+        self.tick += 1
+        t1 = stamp_s(self.tick, self.dt)
+        for w in np.flatnonzero(~self.done):
+            ref = self.referees[w]
+            ref.observe_tick(self.tick, t1, self.sim.pose[w])
+            if ref.check_termination() is None and self.max_ticks and self.tick >= self.max_ticks:
+                from msl_sim.referee import Termination
+
+                ref.termination = Termination.TIMEOUT
+            if ref.termination is not None:
+                self.done[w] = True
+
+    # ------------------------------------------------------------ run
+    def run(self, progress: Any = None) -> list[dict[str, Any]]:
+        """Run every world to its end; one report dict per world (group order)."""
+        wall0 = time.perf_counter()
+        while not self.done.all():
+            t = stamp_s(self.tick, self.dt)
+            grad, pose = self._sense(t)
+            cmd = self._search_step(t, grad, pose)
+            self._mdp_step(t, pose, cmd)
+            self._advance(t, cmd)
+            if progress is not None:
+                progress(self.tick)
+        wall = time.perf_counter() - wall0
+        return [self._report(w, g, wall) for g in self.groups for w in g.worlds]
+
+    def _report(self, w: int, g: Group, wall: float) -> dict[str, Any]:
+        from msl_sim.scenario.bounds import coverage_time, swath
+
+        ref = self.referees[w]
+        rep = ref.report(self.scn.name, self.seed, wall, extra={
+            "mode": "headless", "perfect_localization": self.localization == "perfect",
+            "robots": list(self.names), "lost_robots": [], "late_messages": 0,
+            "strategy": g.name, "world_index": int(w), "batch_worlds": self.W,
+            "n_search": self.n_search, "path_length_m": float(self.path_len[w]),
+            "declared": [{"x": x, "y": y, "t": t, "robot": r} for x, y, t, r in self.declared[w]],
+            "t_cov_s": coverage_time(self.scn), "swath_m": swath(self.scn),
+            "max_time_s": self.scn.mission.max_time, **g.label,
+        })
+        return rep
+
+
+def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "perfect",
+                detector: str = "peak", max_ticks: int = 0,
+                strategy_kwargs: dict | None = None) -> dict[str, Any]:
+    """One mission exactly as the ROS graph runs it (W = 1); its report dict.
+
+    ``scenario`` is a :class:`msl_sim.scenario.Scenario`, a shipped name or a
+    path; ``seed`` the simulator seed (``msl-sim``'s ``seed`` parameter).
+    """
+    if isinstance(scenario, str):
+        from msl_sim.scenario import find_scenario, load_scenario
+
+        scenario = load_scenario(find_scenario(scenario))
+    batch = MissionBatch(scenario, [(strategy, 1, strategy_kwargs or {})], seed,
+                         localization, detector, max_ticks)
+    return batch.run()[0]

@@ -1,0 +1,146 @@
+"""Steering and sensing helpers shared by the search baselines (pure numpy, batched (W, R)).
+
+Everything here is vectorised over ``W`` worlds and ``R`` robots; angles in
+rad, lengths in m, speeds in m/s. Nothing draws random numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from msl_agents.search.base import RaySpec, RobotLimits
+from msl_runtime.geometry import wrap_angle
+from msl_runtime.grid import GridMap
+
+#: Above this heading error (rad) a robot turns on the spot instead of driving.
+TURN_IN_PLACE = 1.0
+#: Yaw-rate gain, (rad/s) per rad of heading error.
+HEADING_GAIN = 3.0
+
+
+def heading_command(yaw: np.ndarray, heading: np.ndarray, speed: np.ndarray | float,
+                    limits: RobotLimits) -> np.ndarray:
+    """(W, R, 2) command turning ``yaw`` (W, R) towards ``heading`` (W, R) at ``speed``.
+
+    ω = HEADING_GAIN · error within ±max_omega; v = speed · cos(error), 0 when
+    the error exceeds TURN_IN_PLACE (turn first). NaN headings give (0, 0).
+    """
+    err = wrap_angle(np.where(np.isfinite(heading), heading, yaw) - yaw)
+    w = np.clip(HEADING_GAIN * err, -limits.max_omega, limits.max_omega)
+    v = np.where(np.abs(err) > TURN_IN_PLACE, 0.0, np.asarray(speed) * np.cos(err))
+    v = np.where(np.isfinite(heading), v, 0.0)
+    return np.stack([v, w], axis=-1)
+
+
+def goto_command(pose: np.ndarray, target: np.ndarray, speed: np.ndarray | float,
+                 limits: RobotLimits, slow_radius: float = 0.5) -> np.ndarray:
+    """(W, R, 2) command driving ``pose`` (W, R, 3) towards ``target`` (W, R, 2) m.
+
+    Slows down linearly within ``slow_radius`` of the target; NaN targets stop.
+    """
+    d = target - pose[..., :2]
+    dist = np.hypot(d[..., 0], d[..., 1])
+    heading = np.arctan2(d[..., 1], d[..., 0])
+    sp = np.asarray(speed) * np.clip(dist / slow_radius, 0.0, 1.0)
+    return heading_command(pose[..., 2], np.where(np.isfinite(dist), heading, np.nan), sp, limits)
+
+
+class MapAvoider:
+    """Bends desired headings around obstacles of the known map (the latched ``/map``).
+
+    A heading is *clear* when the points ``probe`` m ahead along it (from the
+    pose estimate) are free cells. :meth:`steer` keeps the desired heading if
+    it is clear, else takes the clear candidate (offsets of 30° steps) closest
+    to it, else turns around. The ray fan only samples its end points (a ray
+    can end beyond a thin wall), so the map is the reliable check.
+    """
+
+    OFFSETS = np.radians([0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180])
+
+    def __init__(self, grid: GridMap, probe: tuple[float, ...] = (0.3, 0.6, 0.9)) -> None:
+        self.free = np.pad(~np.asarray(grid.grid, dtype=bool), 1, constant_values=False)
+        self.ox, self.oy, self.res = grid.origin_x, grid.origin_y, grid.resolution
+        self.probe = np.asarray(probe, dtype=float)
+
+    def clear(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free."""
+        h = np.asarray(heading)[..., None]
+        px = xy[..., 0, None] + self.probe * np.cos(h)
+        py = xy[..., 1, None] + self.probe * np.sin(h)
+        c = np.floor((px - self.ox) / self.res).astype(np.int64) + 1
+        r = np.floor((py - self.oy) / self.res).astype(np.int64) + 1
+        rows, cols = self.free.shape
+        ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
+        return np.all(ok & self.free[np.clip(r, 0, rows - 1), np.clip(c, 0, cols - 1)], axis=-1)
+
+    def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
+        cand = heading[..., None] + self.OFFSETS  # (W, R, C)
+        ok = self.clear(xy[..., None, :], cand)
+        first = np.argmax(ok, axis=-1)
+        out = np.take_along_axis(cand, first[..., None], -1)[..., 0]
+        out = np.where(ok.any(axis=-1), out, heading + math.pi)
+        return wrap_angle(np.where(np.isfinite(heading), out, heading))
+
+
+def gradient_estimate(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
+                      spec: RaySpec) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares concentration gradient from the ray readings.
+
+    Fits c_k − c_0 = g · p_k over the rays with a value (p_k the ray end point
+    relative to the robot, rotated into the map frame).
+
+    Returns:
+        grad: (W, R, 2) gradient in the map frame (units per m); 0 where fewer
+            than two rays have a value.
+        snr: (W, R) |g| divided by its standard error under the sensor noise
+            (``spec.noise_std``; a floor of 1e-6 keeps it finite).
+    """
+    ang = yaw[..., None] + np.asarray(spec.angles)  # (W, R, K)
+    px, py = spec.length * np.cos(ang), spec.length * np.sin(ang)
+    ok = np.isfinite(rays) & np.isfinite(center)[..., None]
+    d = np.where(ok, rays - np.where(np.isfinite(center), center, 0.0)[..., None], 0.0)
+    px, py = np.where(ok, px, 0.0), np.where(ok, py, 0.0)
+    a, b, c = (px * px).sum(-1), (px * py).sum(-1), (py * py).sum(-1)
+    bx, by = (px * d).sum(-1), (py * d).sum(-1)
+    det = a * c - b * b
+    good = (ok.sum(-1) >= 2) & (det > 1e-9 * spec.length**4)
+    det = np.where(good, det, 1.0)
+    gx = np.where(good, (c * bx - b * by) / det, 0.0)
+    gy = np.where(good, (a * by - b * bx) / det, 0.0)
+    grad = np.stack([gx, gy], axis=-1)
+    # std of g along its own direction: sigma * sqrt(2 * u^T (P^T P)^-1 u) (centre noise too)
+    norm = np.hypot(gx, gy)
+    ux, uy = np.where(norm > 0, gx / np.where(norm > 0, norm, 1), 1.0), \
+        np.where(norm > 0, gy / np.where(norm > 0, norm, 1), 0.0)
+    quad = np.where(good, (c * ux * ux - 2 * b * ux * uy + a * uy * uy) / det, np.inf)
+    se = max(spec.noise_std, 1e-6) * np.sqrt(2.0 * quad)
+    return grad, np.where(good, norm / se, 0.0)
+
+
+def near_known(xy: np.ndarray, known: np.ndarray, radius: float) -> np.ndarray:
+    """(W, R) bool: a known source (W, M, 2; NaN-padded) is within ``radius`` m of xy (W, R, 2)."""
+    if known.shape[1] == 0:
+        return np.zeros(xy.shape[:2], dtype=bool)
+    d = np.hypot(xy[:, :, None, 0] - known[:, None, :, 0], xy[:, :, None, 1] - known[:, None, :, 1])
+    return np.any(d <= radius, axis=-1)  # NaN compares False
+
+
+def points_at_known(xy: np.ndarray, direction: np.ndarray, known: np.ndarray,
+                    radius: float, cos_limit: float = 0.7) -> np.ndarray:
+    """(W, R) bool: ``direction`` (W, R, 2) points at a known source within ``radius`` m.
+
+    Used to ignore the plume of a source that is already reported: its
+    gradient points at it.
+    """
+    if known.shape[1] == 0:
+        return np.zeros(xy.shape[:2], dtype=bool)
+    rel = known[:, None, :, :] - xy[:, :, None, :]  # (W, R, M, 2)
+    dist = np.hypot(rel[..., 0], rel[..., 1])
+    dn = np.hypot(direction[..., 0], direction[..., 1])[..., None]
+    cos = (rel[..., 0] * direction[..., None, 0] + rel[..., 1] * direction[..., None, 1]) / \
+        np.maximum(dist * dn, 1e-12)
+    hit = (dist <= radius) & ((cos >= cos_limit) | (dist < 1.0))
+    return np.any(hit, axis=-1)
