@@ -8,6 +8,9 @@
   <license>Apache-2.0</license>
 
   <exec_depend>msl_interfaces</exec_depend>
+  <!-- offline tools only (msl_agents.benchmark, training): the world model and the MDP agent core -->
+  <exec_depend>msl_sim</exec_depend>
+  <exec_depend>msl_planner</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

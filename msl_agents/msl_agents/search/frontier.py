@@ -42,14 +42,15 @@ class FrontierStrategy(SearchStrategy):
 
     def __init__(self, search_radius: float = 8.0, reach: float = 0.8, replan_s: float = 6.0,
                  dispersion: float = 1.0, homing: bool = True, stall_s: float = 4.0,
-                 ban_s: float = 30.0) -> None:
+                 ban_s: float = 30.0, min_distance: float = 2.5) -> None:
         """``search_radius`` m of the first, limited frontier search; ``reach`` m at which a
         target counts as reached; ``replan_s`` s before a target is re-chosen anyway;
         ``dispersion`` weight of the preferred-direction term; ``homing`` climbs gradients;
-        ``stall_s`` s without progress before a target is banned for ``ban_s`` s."""
+        ``stall_s`` s without progress before a target is banned for ``ban_s`` s;
+        ``min_distance`` m, preferred least path length to a new target."""
         self.search_radius, self.reach, self.replan_s = search_radius, reach, replan_s
         self.dispersion, self.homing = dispersion, homing
-        self.stall_s, self.ban_s = stall_s, ban_s
+        self.stall_s, self.ban_s, self.min_distance = stall_s, ban_s, min_distance
 
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
         """Navigation graph and empty targets (deterministic: ``rng`` is not used)."""
@@ -58,7 +59,7 @@ class FrontierStrategy(SearchStrategy):
         W, R, N = env.n_worlds, env.n_robots, self.nav.n
         self.target = np.full((W, R), -1, dtype=np.int64)
         self.age = np.zeros((W, R))
-        self.nxt = np.broadcast_to(np.arange(N, dtype=np.int32), (W, R, N)).copy()
+        self.field = np.full((W, R, N + 1), np.inf, dtype=np.float32)
         self.best = np.full((W, R), np.inf)
         self.stall = np.zeros((W, R))
         self.banned = np.full((W, R, 8), -1, dtype=np.int64)
@@ -81,6 +82,9 @@ class FrontierStrategy(SearchStrategy):
         for limit in (self.search_radius, np.inf):
             d = nav.distances(np.array([cell]), limit=limit)[0]
             reach = f[np.isfinite(d[f]) & (f != cell)]
+            far = reach[d[reach] >= self.min_distance]
+            if far.size:
+                reach = far
             if reach.size:
                 break
         if reach.size == 0:
@@ -91,8 +95,7 @@ class FrontierStrategy(SearchStrategy):
         cost = d[reach] * (1.0 + self.dispersion * 0.5 * (1.0 - np.cos(turn)))
         goal = int(reach[np.argmin(cost)])
         self.target[w, r] = goal
-        field = nav.distances(np.array([goal]), limit=float(d[goal]) + 3.0)
-        self.nxt[w, r] = nav.next_cells(field)[0]
+        self.field[w, r] = nav.fields(np.array([goal]), limit=float(d[goal]) + 3.0)[0]
 
     def act(self, obs: SearchObs) -> np.ndarray:
         """(W, R, 2) commands: climb a usable gradient, else drive to the chosen frontier."""
@@ -101,9 +104,8 @@ class FrontierStrategy(SearchStrategy):
         cell = nav.cell_index(xy)
         frontier = frontier_mask(obs.coverage).reshape(W, R, -1)
         tgt = self.target
-        safe_t = np.where(tgt >= 0, tgt, 0)
-        tgt_xy = nav.centres[safe_t]
-        still = (tgt >= 0) & np.take_along_axis(frontier, safe_t[..., None], -1)[..., 0]
+        tgt_xy = nav.centres[np.where(tgt >= 0, tgt, 0)]
+        still = tgt >= 0
         dist = np.hypot(*(tgt_xy - xy).transpose(2, 0, 1))
         near = dist < self.reach
         dt = self.env.limits.dt
@@ -123,7 +125,9 @@ class FrontierStrategy(SearchStrategy):
             self._choose(int(w), int(r), int(cell[w, r]), frontier[w, r])
         tgt = self.target
         safe_t, safe_c = np.where(tgt >= 0, tgt, 0), np.where(cell >= 0, cell, 0)
-        nc = np.take_along_axis(self.nxt, safe_c[..., None].astype(np.int64), -1)[..., 0]
+        wi, ri = np.arange(W)[:, None, None], np.arange(R)[None, :, None]
+        nd = self.field[wi, ri, nav.nbr_pad[safe_c]]
+        nc = nav.next_cell(safe_c, nd, self.field[wi[..., 0], ri[..., 0], safe_c])
         goal = np.where((tgt >= 0)[..., None], nav.centres[safe_t], xy)
         cmd = goto_command(obs.pose, nav.steer_target(cell, nc, goal), self.env.limits.thrust2,
                            self.env.limits)

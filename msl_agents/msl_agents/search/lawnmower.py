@@ -31,8 +31,8 @@ class SweepPlan:
     """Per-robot waypoint lists with their distance fields (shared by every world).
 
     Padded to the longest list K: ``xy`` (R, K, 2) waypoints in m, ``count`` (R,)
-    real waypoints per robot, ``dist`` (R, K, N) path lengths in m to each
-    waypoint (float32), ``nxt`` (R, K, N) next cells towards it (int32).
+    real waypoints per robot, ``dist`` (R, K, N + 1) path lengths in m to each
+    waypoint (float32, :meth:`NavGrid.fields`).
     """
 
     def __init__(self, nav: NavGrid, env: SearchEnv, spacing: float, start: np.ndarray) -> None:
@@ -47,19 +47,18 @@ class SweepPlan:
             wp = wp + np.array([g.origin_x, g.origin_y])
             cells = nav.cell_index(wp)
             wp, cells = wp[cells >= 0], cells[cells >= 0]
-            d, n = nav.fields(cells)
+            d = nav.fields(cells)
             s = int(nav.cell_index(start[r]))
             if wp.shape[0] and s >= 0 and np.isfinite(d[-1, s]) and d[-1, s] < d[0, s]:
-                wp, d, n = wp[::-1], d[::-1], n[::-1]
-            lists.append((wp, d, n))
-        R, K = env.n_robots, max(1, max(w.shape[0] for w, _, _ in lists))
-        self.count = np.array([w.shape[0] for w, _, _ in lists], dtype=np.int64)
+                wp, d = wp[::-1], d[::-1]
+            lists.append((wp, d))
+        R, K = env.n_robots, max(1, max(w.shape[0] for w, _ in lists))
+        self.count = np.array([w.shape[0] for w, _ in lists], dtype=np.int64)
         self.xy = np.zeros((R, K, 2))
-        self.dist = np.full((R, K, nav.n), np.inf, dtype=np.float32)
-        self.nxt = np.broadcast_to(np.arange(nav.n, dtype=np.int32), (R, K, nav.n)).copy()
-        for r, (wp, d, n) in enumerate(lists):
+        self.dist = np.full((R, K, nav.n + 1), np.inf, dtype=np.float32)
+        for r, (wp, d) in enumerate(lists):
             k = wp.shape[0]
-            self.xy[r, :k], self.dist[r, :k], self.nxt[r, :k] = wp, d, n
+            self.xy[r, :k], self.dist[r, :k] = wp, d
             self.xy[r, k:] = start[r]
 
 
@@ -130,7 +129,10 @@ class LawnmowerStrategy(SearchStrategy):
             self.since = np.where(done, 0.0, self.since)
             idx = np.where(self.forward, self.index, k - 1 - self.index)
             goal = plan.xy[r, idx]
-        return self.nav.steer_target(cell, plan.nxt[r, idx, safe], goal)
+        nav = self.nav
+        field = plan.dist[r[..., None], idx[..., None], nav.nbr_pad[safe]]  # (W, R, 8)
+        nc = nav.next_cell(safe, field, plan.dist[r, idx, safe])
+        return nav.steer_target(cell, nc, goal)
 
     def act(self, obs: SearchObs) -> np.ndarray:
         """(W, R, 2) commands: drive towards the next routed point of the sweep."""

@@ -27,11 +27,15 @@ def heading_command(yaw: np.ndarray, heading: np.ndarray, speed: np.ndarray | fl
     ω = HEADING_GAIN · error within ±max_omega; v = speed · cos(error), 0 when
     the error exceeds TURN_IN_PLACE (turn first). NaN headings give (0, 0).
     """
-    err = wrap_angle(np.where(np.isfinite(heading), heading, yaw) - yaw)
-    w = np.clip(HEADING_GAIN * err, -limits.max_omega, limits.max_omega)
-    v = np.where(np.abs(err) > TURN_IN_PLACE, 0.0, np.asarray(speed) * np.cos(err))
-    v = np.where(np.isfinite(heading), v, 0.0)
-    return np.stack([v, w], axis=-1)
+    err = np.mod(heading - yaw + math.pi, 2.0 * math.pi) - math.pi  # NaN stays NaN
+    out = np.empty((*np.shape(err), 2))
+    m = limits.max_omega
+    out[..., 1] = np.minimum(np.maximum(HEADING_GAIN * err, -m), m)
+    out[..., 0] = np.where(np.abs(err) > TURN_IN_PLACE, 0.0, speed * np.cos(err))
+    bad = np.isnan(err)
+    if bad.any():
+        out[bad] = 0.0
+    return out
 
 
 def goto_command(pose: np.ndarray, target: np.ndarray, speed: np.ndarray | float,
@@ -42,9 +46,9 @@ def goto_command(pose: np.ndarray, target: np.ndarray, speed: np.ndarray | float
     """
     d = target - pose[..., :2]
     dist = np.hypot(d[..., 0], d[..., 1])
-    heading = np.arctan2(d[..., 1], d[..., 0])
-    sp = np.asarray(speed) * np.clip(dist / slow_radius, 0.0, 1.0)
-    return heading_command(pose[..., 2], np.where(np.isfinite(dist), heading, np.nan), sp, limits)
+    heading = np.arctan2(d[..., 1], d[..., 0])  # NaN where the target is NaN
+    sp = np.asarray(speed) * np.minimum(dist / slow_radius, 1.0)
+    return heading_command(pose[..., 2], heading, sp, limits)
 
 
 class MapAvoider:
@@ -73,10 +77,14 @@ class MapAvoider:
         r = np.floor((py - self.oy) / self.res).astype(np.int64) + 1
         rows, cols = self.free.shape
         ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
-        return np.all(ok & self.free[np.clip(r, 0, rows - 1), np.clip(c, 0, cols - 1)], axis=-1)
+        ok &= self.free[np.minimum(np.maximum(r, 0), rows - 1),
+                        np.minimum(np.maximum(c, 0), cols - 1)]
+        return ok.all(axis=-1)
 
     def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
+        if self.clear(xy, heading).all():
+            return heading
         cand = heading[..., None] + self.OFFSETS  # (W, R, C)
         ok = self.clear(xy[..., None, :], cand)
         first = np.argmax(ok, axis=-1)

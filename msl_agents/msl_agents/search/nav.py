@@ -49,6 +49,8 @@ class NavGrid:
                 ok &= free[rr, np.clip(cc + dc, 0, self.cols - 1)]
             nbr[ok, k] = (r2c * self.cols + c2c)[ok]
         self.nbr = nbr  # (N, 8) neighbour cell or -1
+        #: (N, 8) neighbours with N for "none": index a distance row padded with inf
+        self.nbr_pad = np.where(nbr >= 0, nbr, self.n)
         self.step = np.hypot(_MOVES[:, 0], _MOVES[:, 1]) * grid.resolution  # (8,) m
         src, k = np.nonzero(nbr >= 0)
         self.graph = csr_matrix((self.step[k], (src, nbr[src, k])), shape=(self.n, self.n))
@@ -73,25 +75,27 @@ class NavGrid:
             return np.zeros((0, self.n))
         return np.atleast_2d(dijkstra(self.graph, directed=True, indices=goals, limit=limit))
 
-    def next_cells(self, dist: np.ndarray) -> np.ndarray:
-        """(G, N) the neighbour to move to from each cell towards each field's goal.
+    def fields(self, goals: np.ndarray, limit: float = np.inf) -> np.ndarray:
+        """(G, N + 1) float32 path lengths to each goal cell (G,), padded with one inf
+        column so that rows can be indexed with :attr:`nbr_pad`."""
+        d = self.distances(goals, limit)
+        out = np.full((d.shape[0], self.n + 1), np.inf, dtype=np.float32)
+        out[:, : self.n] = d
+        return out
 
-        The cell itself at the goal or where the goal is unreachable.
+    def next_cell(self, cell: np.ndarray, nd: np.ndarray, dc: np.ndarray) -> np.ndarray:
+        """(...) the neighbour to move to from ``cell`` (...) towards a field's goal.
+
+        ``nd`` (..., 8) the field at the cell's neighbours (``field[nbr_pad[cell]]``),
+        ``dc`` (...) the field at the cell. The cell itself at the goal or where the
+        goal is unreachable.
         """
-        dist = np.atleast_2d(dist)
-        valid = self.nbr >= 0  # (N, 8)
-        nd = np.where(valid[None], dist[:, np.where(valid, self.nbr, 0)], np.inf)  # (G, N, 8)
-        cost = nd + self.step[None, None, :]
+        cost = nd + self.step
         best = np.argmin(cost, axis=-1)
         best_cost = np.take_along_axis(cost, best[..., None], -1)[..., 0]
-        better = (best_cost <= dist + 1e-6) & (dist > 0)
-        here = np.broadcast_to(np.arange(self.n), dist.shape)
-        return np.where(better & np.isfinite(dist), self.nbr[np.arange(self.n)[None], best], here)
-
-    def fields(self, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(distances (G, N) float32, next cells (G, N) int32) for goal cells (G,)."""
-        d = self.distances(goals)
-        return d.astype(np.float32), self.next_cells(d).astype(np.int32)
+        go = (best_cost <= dc + 1e-4) & (dc > 0) & np.isfinite(dc)
+        nxt = np.take_along_axis(self.nbr_pad[cell], best[..., None], -1)[..., 0]
+        return np.where(go, nxt, cell)
 
     def steer_target(self, cell: np.ndarray, nc: np.ndarray, goal_xy: np.ndarray) -> np.ndarray:
         """(..., 2) point to drive to: the centre of the next cell towards the goal.
