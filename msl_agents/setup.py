@@ -10,6 +10,7 @@ PACKAGE = "msl_agents"
 ENTRY_POINTS: list[str] = [
     "msl-optbench = msl_agents.optbench:main",
     "scripted-driver = msl_agents.scripted_driver:main",
+    "msl-benchmark = msl_agents.benchmark.cli:main",
 ]
 
 setup(

@@ -1,21 +1,18 @@
-"""Lockstep event delivery and per-robot coverage copies for the headless runner.
+"""Stamps and per-robot coverage copies for the headless runner (batched over worlds).
 
 These mirror what the ROS graph does with the lags of :mod:`msl_runtime.contract`
 (see docs/ARCHITECTURE.md "Time and stepping"): an event stamped ``s`` is
 applied by its receiver when it handles the tick stamped ``t >= s + lag``.
+Event queues are the simulator's own :class:`msl_sim.lockstep.StampedEvents`.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
-from typing import Generic, TypeVar
 
 import numpy as np
 
 from msl_agents.search.base import OBSTACLE, UNVISITED, VISITED
-
-T = TypeVar("T")
 
 
 def stamp_s(tick: int, dt: float) -> float:
@@ -28,42 +25,16 @@ def stamp_s(tick: int, dt: float) -> float:
     return float(sec) + float(nsec) * 1e-9
 
 
-class Lagged(Generic[T]):
-    """Events stamped in sim time, released ``lag_s`` after their stamp (stamp order,
-    ties in arrival order), like the simulator's stamped-event buffer."""
-
-    def __init__(self, lag_s: float) -> None:
-        self.lag_s = float(lag_s)
-        self._heap: list[tuple[float, int, T]] = []
-        self._seq = 0
-
-    def offer(self, stamp: float, event: T) -> None:
-        """Add an event stamped ``stamp`` s."""
-        heapq.heappush(self._heap, (float(stamp), self._seq, event))
-        self._seq += 1
-
-    def due(self, t: float) -> list[tuple[float, T]]:
-        """(stamp, event) of every event with stamp + lag <= t (removed)."""
-        out: list[tuple[float, T]] = []
-        limit = t - self.lag_s + 1e-9
-        while self._heap and self._heap[0][0] <= limit:
-            s, _, ev = heapq.heappop(self._heap)
-            out.append((s, ev))
-        return out
-
-    def __len__(self) -> int:
-        return len(self._heap)
-
-
 class TeamCoverage:
     """Every search robot's own copy of the shared coverage map, (W, R, rows, cols) int8.
 
-    A robot marks the cells it visits and the free cells its rays end in
-    immediately; it publishes its copy (stamped with the tick) at most every
-    ``period_s`` and only when it changed; every robot merges a copy stamped
-    ``s`` when it handles the readings stamped ``>= s + lag_s``. The merge is
-    the cell-wise maximum in the order -1 (unvisited) < 0 (visited) < 100
-    (obstacle).
+    The batched equivalent of one :class:`msl_agents.coverage.CoverageCopy` per
+    robot (a test checks they agree): handling the readings stamped ``t`` a
+    robot first merges every copy published with a stamp ``s <= t − lag_s``,
+    then marks the cells it visits and the free cells its rays end in; it
+    publishes its copy (stamped ``t``) at most every ``period_s`` and only when
+    it changed. The merge is the cell-wise maximum in the order -1
+    (unvisited) < 0 (visited) < 100 (obstacle).
     """
 
     def __init__(self, obstacles: np.ndarray, n_worlds: int, n_robots: int,
@@ -75,7 +46,9 @@ class TeamCoverage:
         self.period_s = period_s
         self.last_pub = np.full((n_worlds, n_robots), -math.inf)
         self.changed = np.zeros((n_worlds, n_robots), dtype=bool)
-        self._inbox: Lagged[tuple[np.ndarray, np.ndarray]] = Lagged(lag_s)
+        from msl_sim.lockstep import StampedEvents
+
+        self._inbox: StampedEvents[tuple[np.ndarray, np.ndarray]] = StampedEvents(lag_s)
 
     def merge_due(self, t: float) -> None:
         """Merge every published copy due at ``t`` into all robots of its world."""

@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from msl_agents.benchmark.detectors import make_detector
-from msl_agents.benchmark.lagged import Lagged, TeamCoverage, stamp_s
+from msl_agents.benchmark.lagged import TeamCoverage, stamp_s
 from msl_agents.search import registry
 from msl_agents.search.base import (
     Detection,
@@ -108,6 +108,7 @@ class MissionBatch:
                  localization: str = "perfect", detector: str = "peak",
                  max_ticks: int = 0) -> None:
         from msl_sim.batch import BatchSim
+        from msl_sim.lockstep import StampedEvents
         from msl_sim.referee import Referee
         from msl_sim.world import World
 
@@ -132,11 +133,13 @@ class MissionBatch:
         self.groups = self._groups(groups, detector)
         self.cov = TeamCoverage(self.world.grid, self.W, self.n_search,
                                 C.COVERAGE_LAG_S, C.COVERAGE_PERIOD_S)
-        self.reports: Lagged[tuple[int, Detection]] = Lagged(C.REPORT_LAG_S)  # for the sim
-        self.mdp_inbox: Lagged[tuple[int, Detection]] = Lagged(C.REPORT_LAG_S)
-        self.seen_reports: Lagged[tuple[int, float, float]] = Lagged(C.REPORT_LAG_S)
-        self.decisions: Lagged[tuple[int, float, float]] = Lagged(C.CONFIRM_LAG_S)
-        self.seen_confirms: Lagged[tuple[int, float, float]] = Lagged(C.CONFIRM_LAG_S)
+        Q = StampedEvents
+        self.reports: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the simulator's
+        self.mdp_inbox: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the MDP agents'
+        self.seen_reports: Q[tuple[int, float, float]] = Q(C.REPORT_LAG_S)  # search agents'
+        self.decisions: Q[tuple[int, float, float]] = Q(C.CONFIRM_LAG_S)  # the simulator's
+        self.seen_confirms: Q[tuple[int, float, float]] = Q(C.CONFIRM_LAG_S)  # search agents'
+
         self.known: list[list[tuple[float, float]]] = [[] for _ in range(self.W)]
         self.declared: list[list[tuple[float, float, float, str]]] = [[] for _ in range(self.W)]
         self.cores = [self._mdp_core() for _ in range(self.W)] if self.mdp else []

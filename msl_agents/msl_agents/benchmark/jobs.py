@@ -1,0 +1,84 @@
+"""The benchmark's work list: which batches run, and running one (in a worker process).
+
+A :class:`Job` is one :class:`~msl_agents.benchmark.runner.MissionBatch`:
+
+* a generated world (``family``, ``seed``): every strategy drives one world of
+  the batch (the world differs per seed, so strategies share the batch);
+* a scenario file (``path``): one strategy drives ``n_worlds`` worlds (seeds
+  ``0 .. n_worlds − 1`` are the worlds of one batch on the same world).
+
+:func:`run_job` is a top-level function so a process pool can run it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from msl_agents.benchmark.runner import MissionBatch, with_team
+
+
+@dataclass(frozen=True)
+class Job:
+    """One batch of missions (see the module docstring)."""
+
+    strategies: tuple[str, ...]
+    family: str = ""  # generated world: its family and generator seed
+    seed: int = 0
+    path: str = ""  # scenario file (then ``seed`` is the batch seed)
+    n_worlds: int = 1  # worlds per strategy
+    n_search: int | None = None  # override the team size (scaling study)
+    localization: str = "perfect"
+    detector: str = "peak"
+    max_ticks: int = 0
+    study: str = "main"
+    strategy_kwargs: dict[str, dict] = field(default_factory=dict)
+
+    def label(self) -> str:
+        """Short human-readable name (progress bar, errors)."""
+        what = f"{self.family}:{self.seed}" if self.family else self.path
+        team = f" n={self.n_search}" if self.n_search else ""
+        return f"{self.study} {what}{team}"
+
+
+def load(job: Job) -> Any:
+    """The job's :class:`msl_sim.scenario.Scenario` (generated or read, team size applied)."""
+    if job.family:
+        from msl_sim.scenario.generate import generate_scenario
+
+        scn = generate_scenario(job.family, job.seed)
+    else:
+        from msl_sim.scenario import find_scenario, load_scenario
+
+        scn = load_scenario(find_scenario(job.path))
+    if job.n_search is not None:
+        scn = with_team(scn, job.n_search)
+        if job.family:  # the same world, renamed so results say which team it was
+            from dataclasses import replace
+
+            scn = replace(scn, name=f"{scn.name}_n{job.n_search}")
+    return scn
+
+
+def run_job(job: Job) -> list[dict[str, Any]]:
+    """Run one batch; returns one report dict per mission with the job's labels added."""
+    t0 = time.perf_counter()
+    scn = load(job)
+    groups = [(s, job.n_worlds, job.strategy_kwargs.get(s, {})) for s in job.strategies]
+    batch = MissionBatch(scn, groups, job.seed, job.localization, job.detector, job.max_ticks)
+    reports = batch.run()
+    wall = time.perf_counter() - t0
+    out = []
+    for rep in reports:
+        w = rep["world_index"] - next(int(g.worlds[0]) for g in batch.groups
+                                      if g.name == rep["strategy"])
+        rep.update({
+            "family": job.family or scn.name, "study": job.study,
+            "mission_seed": int(w) if job.n_worlds > 1 else job.seed,
+            "batch_seed": job.seed, "localization": job.localization,
+            "detector": job.detector, "batch_wall_s": wall, "batch_ticks": batch.tick,
+            "confirm_radius": scn.mission.confirm_radius,
+        })
+        out.append(rep)
+    return out
