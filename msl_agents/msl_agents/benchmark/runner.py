@@ -100,12 +100,13 @@ class MissionBatch:
         seed: mission seed: the simulator Generator is ``default_rng(seed)``, the
             agents' ``default_rng([seed, stream])``.
         localization: ``perfect`` (pose = ground truth) or ``pf`` (particle filters).
-        detector: name for :func:`msl_agents.benchmark.detectors.make_detector`.
+        detector: name for :func:`msl_agents.benchmark.detectors.make_detector`, or a
+            callable returning a fresh :class:`SourceDetector` (one per group).
         max_ticks: stop after this many ticks (0: the scenario's max_time).
     """
 
     def __init__(self, scenario: Any, groups: list[tuple[str, int, dict]], seed: int,
-                 localization: str = "perfect", detector: str = "peak",
+                 localization: str = "perfect", detector: str | Any = "peak",
                  max_ticks: int = 0) -> None:
         from msl_sim.batch import BatchSim
         from msl_sim.lockstep import StampedEvents
@@ -157,13 +158,13 @@ class MissionBatch:
         return SearchEnv(w.grid_map, limits, rays, 1, self.n_search,
                          tuple(range(self.n_search)), self.n_search)
 
-    def _groups(self, groups: list[tuple[str, int, dict]], detector: str) -> list[Group]:
+    def _groups(self, groups: list[tuple[str, int, dict]], detector: str | Any) -> list[Group]:
         out, w0 = [], 0
         for name, n, kw in groups:
             strat = registry.make(name, **(kw or {}))
             env = self.env._replace(n_worlds=n)
             strat.reset(env, np.random.default_rng([self.seed, STRATEGY_STREAM]))
-            det = make_detector(detector)
+            det = make_detector(detector) if isinstance(detector, str) else detector()
             det.reset(env, np.random.default_rng([self.seed, DETECTOR_STREAM]))
             out.append(Group(name, strat, np.arange(w0, w0 + n), det))
             w0 += n
