@@ -121,17 +121,21 @@ class Referee:
         self.events = []
 
     # ------------------------------------------------------------------ ticks
-    def observe_tick(self, tick: int, t_s: float, poses: np.ndarray) -> None:
+    def observe_tick(self, tick: int, t_s: float, poses: np.ndarray,
+                     cells: np.ndarray | None = None) -> None:
         """Account ground truth after tick ``tick`` at sim time ``t_s``.
 
         Args:
             tick: number of ticks stepped so far.
             t_s: simulated time, seconds.
             poses: (R, 3) true poses x, y (m), yaw (rad) of the robots.
+            cells: optional (R, 2) ``world.cell_of(poses[:, :2])`` when the caller
+                already has it (the headless runner computes it for all worlds at once).
         """
         self.ticks = tick
         self.sim_time_s = t_s
-        cells = self.world.cell_of(poses[:, :2])
+        if cells is None:
+            cells = self.world.cell_of(poses[:, :2])
         ok = (cells[:, 0] >= 0) & (cells[:, 1] >= 0)
         self.visited[cells[ok, 1], cells[ok, 0]] = True
         self.trajectory.append(np.array(poses[:, :2], dtype=np.float32))

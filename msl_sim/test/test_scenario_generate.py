@@ -107,7 +107,7 @@ def test_team_and_max_time_follow_the_coverage_bound():
     assert swath(scn) == pytest.approx(3.0)  # default rays at +-90 deg, 1.5 m long
     t_cov = area / (scn.robots.search_agents * 3.0 * scn.robots.thrust1)
     assert coverage_time(scn) == pytest.approx(t_cov)
-    assert scn.mission.max_time == 10 * math.ceil(max(2 * t_cov, 120) / 10)
+    assert scn.mission.max_time == 10 * math.ceil(max(G.MAX_TIME_FACTOR * t_cov, 120) / 10)
 
 
 def test_seed_ranges_are_disjoint_and_named():

@@ -60,7 +60,6 @@ from msl_runtime import contract as C
 #: (``default_rng([seed, stream])``); the simulator uses ``default_rng(seed)``.
 STRATEGY_STREAM = 1
 DETECTOR_STREAM = 2
-LOCALIZATION_STREAM = 3
 
 
 @dataclass
@@ -183,22 +182,22 @@ class MissionBatch:
             return None
         from msl_agents.benchmark.localization import BatchLocalization
 
-        return BatchLocalization(self.scn, self.world, self.W, self.R,
-                                 np.random.default_rng([self.seed, LOCALIZATION_STREAM]))
+        return BatchLocalization(self.scn, self.world, self.W, self.R, self.seed)
 
     # ------------------------------------------------------------ one tick
     def _sense(self, t: float) -> tuple[Any, np.ndarray]:
+        """The tick's readings and pose estimates; sets ``self.fresh`` (W, R): robots that
+        got a pose for this stamp (always with perfect localization)."""
         grad = self.sim.sense_gradient()
         beac = self.sim.sense_beacons()
         if self.loc is None:
             pose = self.sim.pose.copy()
+            self.fresh = np.ones((self.W, self.R), dtype=bool)
         else:
-            pose = self.loc.update(t, self.sim.odom, beac)
-            for w in np.flatnonzero(~self.done):
-                for r, name in enumerate(self.names):
-                    self.referees[w].on_pose_estimate(name, (pose[w, r, 0], pose[w, r, 1]),
-                                                      (self.sim.pose[w, r, 0],
-                                                       self.sim.pose[w, r, 1]))
+            pose, self.fresh = self.loc.update(t, self.sim.odom, beac, ~self.done)
+            for w, r in zip(*np.nonzero(self.fresh), strict=True):
+                self.referees[w].on_pose_estimate(self.names[r], (pose[w, r, 0], pose[w, r, 1]),
+                                                  (self.sim.pose[w, r, 0], self.sim.pose[w, r, 1]))
         pose[..., 2] = _yaw_via_quaternion(pose[..., 2])
         return grad, pose
 
@@ -220,7 +219,7 @@ class MissionBatch:
         rays = grad.concentration[:, :S].astype(np.float32).astype(np.float64)
         center = grad.center[:, :S].astype(np.float32).astype(np.float64)
         p = pose[:, :S]
-        active = np.broadcast_to(~self.done[:, None], (self.W, S)).copy()
+        active = ~self.done[:, None] & self.fresh[:, :S]
         self.cov.merge_due(t)
         self._mark(p, grad.obstacle[:, :S], active)
         known = self._known_sources(t)
@@ -262,7 +261,7 @@ class MissionBatch:
                                               concentration=d.concentration,
                                               received_s=stamp))
         r = self.R - 1
-        for w in np.flatnonzero(~self.done):
+        for w in np.flatnonzero(~self.done & self.fresh[:, r]):
             x, y, yaw = (float(v) for v in pose[w, r])
             out = self.cores[w].step(x, y, yaw, t)
             cmd[w, r] = (out.v, out.w)
@@ -271,6 +270,7 @@ class MissionBatch:
                 self.seen_confirms.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
 
     def _advance(self, t: float, cmd: np.ndarray) -> None:
+        cmd[~self.fresh] = 0.0  # no pose, no answer: the simulator executes zero
         for stamp, (w, d) in self.reports.due(t):
             if not self.done[w]:
                 self.referees[w].on_report(self.names[d.robot], d.x, d.y, stamp)
@@ -280,16 +280,15 @@ class MissionBatch:
                 self.referees[w].on_confirmation(C.MDP_AGENT, x, y, stamp, int(idx))
         before = self.sim.pose[..., :2].copy()
         cmd[self.done] = 0.0
-        res = self.sim.step(cmd)
-        if self.loc is not None:
-            self.loc.predict(res)
+        self.sim.step(cmd)
         step = np.hypot(*(self.sim.pose[..., :2] - before).transpose(2, 0, 1))
         self.path_len += np.where(self.done, 0.0, step[:, : self.n_search].sum(axis=1))
         self.tick += 1
         t1 = stamp_s(self.tick, self.dt)
+        cells = self.world.cell_of(self.sim.pose[..., :2])  # (W, R, 2), once for all worlds
         for w in np.flatnonzero(~self.done):
             ref = self.referees[w]
-            ref.observe_tick(self.tick, t1, self.sim.pose[w])
+            ref.observe_tick(self.tick, t1, self.sim.pose[w], cells[w])
             if ref.check_termination() is None and self.max_ticks and self.tick >= self.max_ticks:
                 from msl_sim.referee import Termination
 

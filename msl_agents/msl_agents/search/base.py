@@ -135,7 +135,10 @@ def robot_streams(rng: np.random.Generator, env: SearchEnv) -> list[np.random.Ge
 
 def draw(streams: list[np.random.Generator], n_worlds: int, fn: str, *args: float) -> np.ndarray:
     """(W, R) draws of ``Generator.<fn>(*args, size=W)`` from each robot's stream."""
-    return np.stack([getattr(g, fn)(*args, size=n_worlds) for g in streams], axis=1)
+    out = np.empty((n_worlds, len(streams)))
+    for r, g in enumerate(streams):
+        out[:, r] = getattr(g, fn)(*args, size=n_worlds)
+    return out
 
 
 class Detection(NamedTuple):

@@ -62,8 +62,9 @@ class BiasedRandomWalkStrategy(SearchStrategy):
         self.left -= np.where(up, self.env.limits.dt / self.bias, self.env.limits.dt)
         xy = obs.pose[..., :2]
         tumble = (self.left <= 0.0) | ~self.avoid.clear(xy, self.heading)
-        self.heading = np.where(tumble, self.avoid.steer(xy, yaw + ang), self.heading)
-        self.left = np.where(tumble, run, self.left)
-        self.c_start = np.where(tumble, c, self.c_start)
+        if tumble.any():
+            self.heading = np.where(tumble, self.avoid.steer(xy, yaw + ang), self.heading)
+            self.left = np.where(tumble, run, self.left)
+            self.c_start = np.where(tumble, c, self.c_start)
         cmd = heading_command(yaw, self.heading, self._speed, self.env.limits)
         return np.where(obs.active[..., None], cmd, 0.0)

@@ -133,5 +133,6 @@ class FrontierStrategy(SearchStrategy):
                            self.env.limits)
         if self.climber is not None:
             climb, heading = self.climber.heading(obs)
-            cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
+            if climb.any():
+                cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
         return np.where(obs.active[..., None], cmd, 0.0)

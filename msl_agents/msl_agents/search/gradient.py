@@ -122,5 +122,6 @@ class GradientStrategy(SearchStrategy):
         climb, heading = self.climber.heading(obs)
         target = self.sweep.targets(obs, hold=climb)
         cmd = goto_command(obs.pose, target, self.env.limits.thrust2, self.env.limits)
-        cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
+        if climb.any():
+            cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
         return np.where(obs.active[..., None], cmd, 0.0)

@@ -64,13 +64,31 @@ class MapAvoider:
     OFFSETS = np.radians([0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180])
 
     def __init__(self, grid: GridMap, probe: tuple[float, ...] = (0.3, 0.6, 0.9)) -> None:
-        self.free = np.pad(~np.asarray(grid.grid, dtype=bool), 1, constant_values=False)
+        from scipy.ndimage import distance_transform_edt
+
+        g = np.asarray(grid.grid, dtype=bool)
+        self.free = np.pad(~g, 1, constant_values=False)
         self.ox, self.oy, self.res = grid.origin_x, grid.origin_y, grid.resolution
         self.probe = np.asarray(probe, dtype=float)
+        # cells from which no probe can reach an obstacle (or the map edge): the distance
+        # from the cell centre to the nearest obstacle cell centre exceeds half a cell
+        # diagonal (robot anywhere in its cell) + the longest probe + half a cell diagonal
+        reach = (math.sqrt(2.0) * grid.resolution + self.probe.max()) / grid.resolution
+        edt = distance_transform_edt(self.free)[1:-1, 1:-1]
+        self.open = np.pad(edt > reach, 1, constant_values=False).ravel()
+        self.cols_p = g.shape[1] + 2
 
     def clear(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free."""
-        h = np.asarray(heading)[..., None]
+        cx = np.floor((xy[..., 0] - self.ox) / self.res).astype(np.int64) + 1
+        cy = np.floor((xy[..., 1] - self.oy) / self.res).astype(np.int64) + 1
+        rows, cols = self.free.shape
+        inside = (cx >= 0) & (cx < cols) & (cy >= 0) & (cy < rows)
+        far = inside & self.open[np.where(inside, cy * self.cols_p + cx, 0)]
+        heading = np.asarray(heading)
+        if far.all():
+            return np.ones(np.broadcast_shapes(far.shape, heading.shape), dtype=bool)
+        h = heading[..., None]
         px = xy[..., 0, None] + self.probe * np.cos(h)
         py = xy[..., 1, None] + self.probe * np.sin(h)
         c = np.floor((px - self.ox) / self.res).astype(np.int64) + 1
@@ -106,9 +124,11 @@ def gradient_estimate(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
         snr: (W, R) |g| divided by its standard error under the sensor noise
             (``spec.noise_std``; a floor of 1e-6 keeps it finite).
     """
+    ok = np.isfinite(rays) & np.isfinite(center)[..., None]
+    if ok.all():
+        return _gradient_all_rays(rays, center, yaw, spec)
     ang = yaw[..., None] + np.asarray(spec.angles)  # (W, R, K)
     px, py = spec.length * np.cos(ang), spec.length * np.sin(ang)
-    ok = np.isfinite(rays) & np.isfinite(center)[..., None]
     d = np.where(ok, rays - np.where(np.isfinite(center), center, 0.0)[..., None], 0.0)
     px, py = np.where(ok, px, 0.0), np.where(ok, py, 0.0)
     a, b, c = (px * px).sum(-1), (px * py).sum(-1), (py * py).sum(-1)
@@ -126,6 +146,34 @@ def gradient_estimate(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
     quad = np.where(good, (c * ux * ux - 2 * b * ux * uy + a * uy * uy) / det, np.inf)
     se = max(spec.noise_std, 1e-6) * np.sqrt(2.0 * quad)
     return grad, np.where(good, norm / se, 0.0)
+
+
+_FIT_CACHE: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _gradient_all_rays(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
+                       spec: RaySpec) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`gradient_estimate` when every ray has a value: the least-squares fit is a
+    fixed (2, K) matrix in the body frame, rotated by the yaw afterwards."""
+    key = (tuple(np.asarray(spec.angles).tolist()), spec.length)
+    if key not in _FIT_CACHE:
+        a = np.asarray(spec.angles)
+        P = spec.length * np.stack([np.cos(a), np.sin(a)], axis=1)  # (K, 2) body frame
+        inv = np.linalg.inv(P.T @ P)
+        _FIT_CACHE[key] = (inv @ P.T, inv)
+    fit, inv = _FIT_CACHE[key]
+    d = rays - center[..., None]
+    gb = d @ fit.T  # (W, R, 2) body frame
+    c, s = np.cos(yaw), np.sin(yaw)
+    grad = np.empty(gb.shape)
+    grad[..., 0] = c * gb[..., 0] - s * gb[..., 1]
+    grad[..., 1] = s * gb[..., 0] + c * gb[..., 1]
+    norm = np.hypot(gb[..., 0], gb[..., 1])
+    safe = np.where(norm > 0, norm, 1.0)
+    ux, uy = np.where(norm > 0, gb[..., 0] / safe, 1.0), gb[..., 1] / safe
+    quad = inv[0, 0] * ux * ux + 2 * inv[0, 1] * ux * uy + inv[1, 1] * uy * uy
+    se = max(spec.noise_std, 1e-6) * np.sqrt(2.0 * quad)
+    return grad, norm / se
 
 
 def near_known(xy: np.ndarray, known: np.ndarray, radius: float) -> np.ndarray:

@@ -39,10 +39,13 @@ Common to every family (documented defaults, chosen for the benchmark budget):
 * Team: ``n_search = clip(round(A / 350 m²), 2, 4)`` search agents for the
   reachable free area A, plus the MDP agent, all starting around one random
   free cell of the largest free region (random heading).
-* ``mission.max_time = max(MAX_TIME_FACTOR · T_cov, 120 s)`` rounded up to 10 s,
-  with T_cov the coverage bound (:func:`msl_sim.scenario.bounds.coverage_time`:
-  free area / (n_search · swath · thrust 1), swath 3 m): a sweep at thrust 1
-  fits twice, so every mission is feasible for a team that searches sensibly.
+* ``mission.max_time = max(MAX_TIME_FACTOR · T_cov, 120 s)`` rounded up to 10 s
+  (factor 1.5), with T_cov the coverage bound
+  (:func:`msl_sim.scenario.bounds.coverage_time`: free area / (n_search · swath ·
+  thrust 1), swath 3 m): a full sweep at thrust 1 fits one and a half times, a
+  sweep at thrust 2 (what the baselines drive) more than four times, so every
+  mission is feasible for a team that searches sensibly. (Version 1 used 2 ·
+  T_cov; 1.5 keeps the default benchmark within its 10-minute budget.)
 * Sources: in the start's 4-connected free region, >= 6 m from the start and
   >= 4 m from each other, at a cell centre jittered by up to 0.3 m.
 * Beacons: the four map corners, range model, 0.2 m noise, 2 % outliers
@@ -73,7 +76,7 @@ from msl_sim.scenario.parse import parse_scenario
 from msl_sim.scenario.spec import Scenario
 
 #: Bump when a (family, seed) pair would generate a different scenario.
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 
 #: Seeds of the benchmark's worlds (``msl-benchmark --seeds N`` uses 0..N-1).
 BENCHMARK_SEEDS = range(0, 10_000)
@@ -83,7 +86,7 @@ VALIDATION_SEEDS = range(10_000, 20_000)
 TRAINING_SEEDS = range(1_000_000, 2**31 - 1)
 
 #: mission.max_time = MAX_TIME_FACTOR × T_cov (at least MIN_MAX_TIME_S).
-MAX_TIME_FACTOR = 2.0
+MAX_TIME_FACTOR = 1.5
 MIN_MAX_TIME_S = 120.0
 #: Reachable free area per search agent used to size the team (m²), and the team limits.
 AREA_PER_AGENT = 350.0
