@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from msl_agents.benchmark.lagged import TeamCoverage, stamp_s
+from msl_agents.benchmark.lagged import Lagged, TeamCoverage, stamp_s
 from msl_agents.benchmark.runner import MissionBatch, run_mission, with_team
 from msl_agents.search.base import Detection, SearchObs, SourceDetector
 from msl_runtime import contract as C
@@ -164,3 +164,17 @@ def test_with_team_changes_only_the_number_of_search_agents():
     s4 = with_team(scn, 4)
     assert s4.robots.search_agents == 4 and s4.world == scn.world
     assert s4.robot_names()[-1] == C.MDP_AGENT and len(s4.start_poses()) == 5
+
+
+def test_lagged_queue_releases_what_the_simulators_queue_releases():
+    from msl_sim.lockstep import StampedEvents
+
+    rng = np.random.default_rng(1)
+    a, b = Lagged(0.5), StampedEvents(0.5)
+    for k in range(200):
+        t = stamp_s(k, 0.1)
+        for _ in range(int(rng.integers(0, 3))):
+            s = stamp_s(max(0, k - int(rng.integers(0, 3))), 0.1)
+            a.offer(s, k)
+            b.offer(s, k)
+        assert a.due(t) == b.due(t)

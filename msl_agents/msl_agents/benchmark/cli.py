@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from msl_agents.benchmark import plots, report, stats
+from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
 from msl_agents.benchmark.detectors import DETECTORS
 from msl_agents.benchmark.jobs import Job, run_job
 from msl_agents.search import registry
@@ -43,7 +44,7 @@ class BenchConfig:
     strategies: list[str] = field(default_factory=list)
     seeds: int = 10
     localization: str = "perfect"
-    detector: str = "peak"
+    detector: str = DEFAULT_DETECTOR
     workers: int = 2
     out: str = ""
     max_ticks: int = 0
@@ -65,7 +66,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="comma-separated strategies (default: every available one)")
     ap.add_argument("--seeds", type=int, default=10, help="seeds per family/scenario (10)")
     ap.add_argument("--localization", choices=("perfect", "pf"), default="perfect")
-    ap.add_argument("--detector", choices=DETECTORS, default="peak")
+    ap.add_argument("--detector", choices=DETECTORS, default=DEFAULT_DETECTOR,
+                    help=f"source detector for every strategy (default {DEFAULT_DETECTOR})")
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     ap.add_argument("--out", default=None, help="output directory (default "
                     "benchmark_results/<UTC stamp>)")

@@ -1,7 +1,10 @@
 """Source detectors for the headless runner behind the SourceDetector interface.
 
-:func:`make_detector` is the one line to change when a better detector lands
-(the evolved-agents work builds ``msl_agents.search.detector``).
+Two detectors: ``peak``, the scripted searchers' baseline
+(:class:`msl_agents.search.peak.PeakDetector`, wrapped below), and ``peakfit``,
+the evolved-agents work's :class:`msl_agents.search.detector.PeakFitDetector`.
+:data:`DEFAULT` picks ``peakfit`` when it is installed; every strategy of a
+run is scored with the same detector.
 """
 
 from __future__ import annotations
@@ -43,16 +46,29 @@ class PeakSourceDetector(SourceDetector):
         return out
 
 
-DETECTORS = ("peak",)
+DETECTORS = ("peak", "peakfit")
 
 
-def make_detector(name: str = "peak") -> SourceDetector:
-    """The detector every strategy is scored with (swap the default here)."""
+def peakfit_available() -> bool:
+    """True when ``msl_agents.search.detector`` (the evolved-agents work) is installed."""
+    try:
+        import msl_agents.search.detector  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+#: The detector of a run unless ``--detector`` says otherwise (the one line to swap).
+DEFAULT = "peakfit" if peakfit_available() else "peak"
+
+
+def make_detector(name: str = DEFAULT) -> SourceDetector:
+    """A fresh detector by name (``peak`` or ``peakfit``)."""
     if name == "peak":
         return PeakSourceDetector()
-    if name == "enn":  # the evolved-agents detector, once it is on main
-        from msl_agents.search.detector import EnnDetector  # type: ignore[import-not-found]
+    if name == "peakfit":
+        from msl_agents.search.detector import PeakFitDetector
 
-        return EnnDetector()
-    raise ValueError(f"unknown detector {name!r}; known: peak, enn")
+        return PeakFitDetector()
+    raise ValueError(f"unknown detector {name!r}; known: {', '.join(DETECTORS)}")
 

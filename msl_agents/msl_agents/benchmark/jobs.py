@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
 from msl_agents.benchmark.runner import MissionBatch, with_team
 
 
@@ -30,7 +31,7 @@ class Job:
     n_worlds: int = 1  # worlds per strategy
     n_search: int | None = None  # override the team size (scaling study)
     localization: str = "perfect"
-    detector: str = "peak"
+    detector: str = DEFAULT_DETECTOR
     max_ticks: int = 0
     study: str = "main"
     strategy_kwargs: dict[str, dict] = field(default_factory=dict)

@@ -3,16 +3,23 @@
 These mirror what the ROS graph does with the lags of :mod:`msl_runtime.contract`
 (see docs/ARCHITECTURE.md "Time and stepping"): an event stamped ``s`` is
 applied by its receiver when it handles the tick stamped ``t >= s + lag``.
-Event queues are the simulator's own :class:`msl_sim.lockstep.StampedEvents`.
+The runner's event queues are the simulator's own
+:class:`msl_sim.lockstep.StampedEvents`; :class:`Lagged` is the same queue
+without the simulator import, for robot-side code (the search-agent node); a
+test checks they release the same events.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
+from typing import Generic, TypeVar
 
 import numpy as np
 
 from msl_agents.search.base import OBSTACLE, UNVISITED, VISITED
+
+T = TypeVar("T")
 
 
 def stamp_s(tick: int, dt: float) -> float:
@@ -23,6 +30,34 @@ def stamp_s(tick: int, dt: float) -> float:
     if nsec >= 1_000_000_000:
         sec, nsec = sec + 1, nsec - 1_000_000_000
     return float(sec) + float(nsec) * 1e-9
+
+
+class Lagged(Generic[T]):
+    """Events stamped in sim time, released ``lag_s`` after their stamp (stamp order,
+    ties in arrival order): :class:`msl_sim.lockstep.StampedEvents` without the
+    simulator package."""
+
+    def __init__(self, lag_s: float) -> None:
+        self.lag_s = float(lag_s)
+        self._heap: list[tuple[float, int, T]] = []
+        self._seq = 0
+
+    def offer(self, stamp: float, event: T) -> None:
+        """Add an event stamped ``stamp`` s."""
+        heapq.heappush(self._heap, (float(stamp), self._seq, event))
+        self._seq += 1
+
+    def due(self, t: float) -> list[tuple[float, T]]:
+        """(stamp, event) of every event with stamp + lag <= t (removed)."""
+        out: list[tuple[float, T]] = []
+        limit = t - self.lag_s + 1e-9
+        while self._heap and self._heap[0][0] <= limit:
+            s, _, ev = heapq.heappop(self._heap)
+            out.append((s, ev))
+        return out
+
+    def __len__(self) -> int:
+        return len(self._heap)
 
 
 class TeamCoverage:

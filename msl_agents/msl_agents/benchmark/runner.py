@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
 from msl_agents.benchmark.detectors import make_detector
 from msl_agents.benchmark.lagged import TeamCoverage, stamp_s
 from msl_agents.search import registry
@@ -105,7 +106,7 @@ class MissionBatch:
     """
 
     def __init__(self, scenario: Any, groups: list[tuple[str, int, dict]], seed: int,
-                 localization: str = "perfect", detector: str | Any = "peak",
+                 localization: str = "perfect", detector: str | Any = DEFAULT_DETECTOR,
                  max_ticks: int = 0) -> None:
         from msl_sim.batch import BatchSim
         from msl_sim.lockstep import StampedEvents
@@ -328,7 +329,7 @@ class MissionBatch:
 
 
 def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "perfect",
-                detector: str = "peak", max_ticks: int = 0,
+                detector: str = DEFAULT_DETECTOR, max_ticks: int = 0,
                 strategy_kwargs: dict | None = None) -> dict[str, Any]:
     """One mission exactly as the ROS graph runs it (W = 1); its report dict.
 
