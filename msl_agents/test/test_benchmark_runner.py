@@ -72,8 +72,8 @@ def test_report_reaches_the_mdp_agent_and_confirmation_the_simulator_after_their
     mdp_cmd, gains = [], []
     step, advance = batch._mdp_step, batch._advance
 
-    def spy(t, pose, cmd):
-        step(t, pose, cmd)
+    def spy(t, grad, pose, cmd):
+        step(t, grad, pose, cmd)
         mdp_cmd.append((t, float(np.abs(cmd[0, -1]).sum())))
 
     def spy_advance(t, cmd):

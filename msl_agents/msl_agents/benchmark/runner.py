@@ -138,12 +138,17 @@ class MissionBatch:
         self.reports: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the simulator's
         self.mdp_inbox: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the MDP agents'
         self.seen_reports: Q[tuple[int, float, float]] = Q(C.REPORT_LAG_S)  # search agents'
-        self.decisions: Q[tuple[int, float, float]] = Q(C.CONFIRM_LAG_S)  # the simulator's
+        self.decisions: Q[tuple[int, str, float, float]] = Q(C.CONFIRM_LAG_S)  # the sim's
         self.seen_confirms: Q[tuple[int, float, float]] = Q(C.CONFIRM_LAG_S)  # search agents'
 
         self.known: list[list[tuple[float, float]]] = [[] for _ in range(self.W)]
         self.declared: list[list[tuple[float, float, float, str]]] = [[] for _ in range(self.W)]
         self.cores = [self._mdp_core() for _ in range(self.W)] if self.mdp else []
+        self._verifying = hasattr(MdpAgentCore, "receive_report")
+        self._new_reports: list[tuple[float, tuple[int, Detection]]] = []
+        self._ray_angles32 = np.asarray(self.world.ray_angles, np.float32).astype(np.float64)
+        self._ray_length32 = float(np.float32(self.world.ray_length))
+        self._noise32 = float(np.float32(scenario.sensors.noise_std))
         self.done = np.zeros(self.W, dtype=bool)
         self.path_len = np.zeros(self.W)
         self.loc = self._localization()
@@ -236,6 +241,7 @@ class MissionBatch:
                 d = det._replace(world=w)
                 self.reports.offer(t, (w, d))
                 self.mdp_inbox.offer(t, (w, d))
+                self._new_reports.append((t, (w, d)))
                 self.seen_reports.offer(t, (w, d.x, d.y))
                 self.declared[w].append((d.x, d.y, t, self.names[d.robot]))
         self.cov.publish_due(t)
@@ -253,32 +259,63 @@ class MissionBatch:
         valid[..., 1:] &= ~obstacle
         self.cov.mark(cr[..., 1] * w.cols + cr[..., 0], valid)
 
-    def _mdp_step(self, t: float, pose: np.ndarray, cmd: np.ndarray) -> None:
+    def _mdp_step(self, t: float, grad: Any, pose: np.ndarray, cmd: np.ndarray) -> None:
+        """Every world's MDP agent answers its pose stamped ``t`` (reports after their lag).
+
+        With the verifying core (``MdpAgentCore.receive_report``, its own gradient
+        reading and ``StepOutput.decisions``) the core applies REPORT_LAG_S itself and
+        every decision (confirmed / rejected / unreachable) is stamped ``t``; the
+        older core gets the reports once due and confirms on arrival.
+        """
         if not self.mdp:
             return
-        for stamp, (w, d) in self.mdp_inbox.due(t):
-            self.cores[w].offer_report(Target(d.x, d.y, report_robot=self.names[d.robot],
-                                              position_std=d.position_std,
-                                              concentration=d.concentration,
-                                              received_s=stamp))
         r = self.R - 1
+        lagging = not self._verifying  # the older core: the runner applies the lag
+        for stamp, (w, d) in (self.mdp_inbox.due(t) if lagging else self._new_reports):
+            target = Target(d.x, d.y, report_robot=self.names[d.robot],
+                            position_std=d.position_std, concentration=d.concentration,
+                            received_s=stamp)
+            if lagging:
+                self.cores[w].offer_report(target)
+            else:
+                self.cores[w].receive_report(target)
+        self._new_reports = []
         for w in np.flatnonzero(~self.done & self.fresh[:, r]):
             x, y, yaw = (float(v) for v in pose[w, r])
-            out = self.cores[w].step(x, y, yaw, t)
+            if lagging:
+                out = self.cores[w].step(x, y, yaw, t)
+                closed = [("confirmed", out.confirmed.x, out.confirmed.y)] \
+                    if out.confirmed is not None else []
+            else:
+                out = self.cores[w].step(x, y, yaw, t, self._mdp_reading(grad, w, r))
+                closed = [(d.outcome.value, d.x, d.y) for d in out.decisions]
             cmd[w, r] = (out.v, out.w)
-            if out.confirmed is not None:
-                self.decisions.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
-                self.seen_confirms.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
+            for kind, x, y in closed:
+                self.decisions.offer(t, (int(w), kind, x, y))
+                if kind == "confirmed":
+                    self.seen_confirms.offer(t, (int(w), x, y))
+
+    def _mdp_reading(self, grad: Any, w: int, r: int) -> Any:
+        """The MDP agent's own GradientReading (float32 fields) as the core's sample."""
+        from msl_planner.verify import GradientSample
+
+        return GradientSample(float(np.float32(grad.center[w, r])),
+                              grad.concentration[w, r].astype(np.float32).astype(np.float64),
+                              self._ray_angles32, self._ray_length32, self._noise32)
 
     def _advance(self, t: float, cmd: np.ndarray) -> None:
         cmd[~self.fresh] = 0.0  # no pose, no answer: the simulator executes zero
         for stamp, (w, d) in self.reports.due(t):
             if not self.done[w]:
                 self.referees[w].on_report(self.names[d.robot], d.x, d.y, stamp)
-        for stamp, (w, x, y) in self.decisions.due(t):
-            if not self.done[w]:
+        for stamp, (w, kind, x, y) in self.decisions.due(t):
+            if self.done[w]:
+                continue
+            if kind == "confirmed":
                 idx = self.sim.confirm(w, np.array([x, y]))
                 self.referees[w].on_confirmation(C.MDP_AGENT, x, y, stamp, int(idx))
+            else:
+                self.referees[w].on_rejection(C.MDP_AGENT, x, y, stamp, kind == "unreachable")
         before = self.sim.pose[..., :2].copy()
         cmd[self.done] = 0.0
         self.sim.step(cmd)
@@ -305,7 +342,7 @@ class MissionBatch:
             t = stamp_s(self.tick, self.dt)
             grad, pose = self._sense(t)
             cmd = self._search_step(t, grad, pose)
-            self._mdp_step(t, pose, cmd)
+            self._mdp_step(t, grad, pose, cmd)
             self._advance(t, cmd)
             if progress is not None:
                 progress(self.tick)
