@@ -189,6 +189,8 @@ def write_outputs(cfg: BenchConfig, reports: list[dict[str, Any]], wall: float) 
             "missions": len(rows), "wall_s": round(wall, 1), "workers": cfg.workers,
             "interval": "Wilson" if cfg.ci == "wilson" else "Clopper-Pearson",
             "swath_m": swath, "load_avg": os.getloadavg()[0] if hasattr(os, "getloadavg") else ""}
+    cpu = sum(r["cpu_s"] for r in rows if r["cpu_s"] == r["cpu_s"])
+    meta["cpu_s"] = round(cpu, 1)  # busy CPU time: a quiet K-core machine needs about cpu/K
     if cfg.max_ticks:
         meta["max_ticks"] = cfg.max_ticks
     if cfg.skipped:

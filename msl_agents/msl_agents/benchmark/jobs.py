@@ -64,12 +64,12 @@ def load(job: Job) -> Any:
 
 def run_job(job: Job) -> list[dict[str, Any]]:
     """Run one batch; returns one report dict per mission with the job's labels added."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     scn = load(job)
     groups = [(s, job.n_worlds, job.strategy_kwargs.get(s, {})) for s in job.strategies]
     batch = MissionBatch(scn, groups, job.seed, job.localization, job.detector, job.max_ticks)
     reports = batch.run()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     out = []
     for rep in reports:
         w = rep["world_index"] - next(int(g.worlds[0]) for g in batch.groups
@@ -78,7 +78,8 @@ def run_job(job: Job) -> list[dict[str, Any]]:
             "family": job.family or scn.name, "study": job.study,
             "mission_seed": int(w) if job.n_worlds > 1 else job.seed,
             "batch_seed": job.seed, "localization": job.localization,
-            "detector": job.detector, "batch_wall_s": wall, "batch_ticks": batch.tick,
+            "detector": job.detector, "batch_wall_s": wall, "batch_cpu_s": cpu,
+            "batch_size": len(reports), "batch_ticks": batch.tick,
             "confirm_radius": scn.mission.confirm_radius,
         })
         out.append(rep)

@@ -230,12 +230,13 @@ class MissionBatch:
         self._mark(p, grad.obstacle[:, :S], active)
         known = self._known_sources(t)
         for g in self.groups:
-            ws = g.worlds
+            w0 = int(g.worlds[0])
+            ws = slice(w0, w0 + len(g.worlds))  # groups are contiguous: views, no copies
             obs = SearchObs(t, p[ws], rays[ws], grad.obstacle[ws, :S], center[ws],
                             self.cov.copies[ws], known[ws], active[ws])
             cmd[ws, :S] = np.where(obs.active[..., None], g.strategy.act(obs), 0.0)
             for det in g.detector.update(obs):
-                w = int(ws[det.world])
+                w = w0 + int(det.world)
                 if self.done[w]:
                     continue
                 d = det._replace(world=w)

@@ -91,6 +91,7 @@ def mission_row(rep: dict[str, Any]) -> dict[str, Any]:
         "localization": rep.get("localization", "perfect"),
         "batch_seed": rep.get("batch_seed", rep["seed"]), "world_index": rep.get("world_index", 0),
         "batch_wall_s": rep.get("batch_wall_s", math.nan),
+        "cpu_s": rep.get("batch_cpu_s", math.nan) / max(rep.get("batch_size", 1), 1),
         "batch_ticks": rep.get("batch_ticks", rep["ticks"]),
     }
 
@@ -102,7 +103,7 @@ COLUMNS = ("scenario", "family", "strategy", "seed", "success", "termination", "
            "n_search", "t_cov_s", "max_time_s", "time_over_tcov", "time_over_lawnmower",
            "declared", "true_matches", "precision", "recall", "matched_error_m", "auc",
            "found_times_s", "localization", "batch_seed", "world_index", "batch_wall_s",
-           "batch_ticks")
+           "cpu_s", "batch_ticks")
 
 
 def add_lawnmower_ratio(rows: list[dict[str, Any]]) -> None:
