@@ -62,13 +62,19 @@ def peakfit_available() -> bool:
 DEFAULT = "peakfit" if peakfit_available() else "peak"
 
 
-def make_detector(name: str = DEFAULT) -> SourceDetector:
-    """A fresh detector by name (``peak`` or ``peakfit``)."""
+def make_detector(name: str = DEFAULT, confirm_radius: float = 0.0) -> SourceDetector:
+    """A fresh detector by name (``peak`` or ``peakfit``), configured as the search-agent
+    node does: peakfit never reports within max(exclusion_radius, ``confirm_radius``) m
+    of a known source."""
     if name == "peak":
         return PeakSourceDetector()
     if name == "peakfit":
-        from msl_agents.search.detector import PeakFitDetector
+        from dataclasses import replace
 
-        return PeakFitDetector()
+        from msl_agents.search.detector import DetectorConfig, PeakFitDetector
+
+        cfg = DetectorConfig()
+        return PeakFitDetector(replace(cfg, exclusion_radius=max(cfg.exclusion_radius,
+                                                                 confirm_radius)))
     raise ValueError(f"unknown detector {name!r}; known: {', '.join(DETECTORS)}")
 

@@ -156,10 +156,12 @@ class MissionBatch:
 
     # ------------------------------------------------------------ set-up
     def _env(self) -> SearchEnv:
+        """The strategies' SearchEnv; the ray geometry as GradientReading carries it
+        (float32 angles, length and noise, like the search-agent node sees it)."""
         s, w = self.scn, self.world
         limits = RobotLimits(w.thrust1, w.thrust2, w.max_omega, w.dt, w.radius)
-        rays = RaySpec(np.asarray(w.ray_angles, dtype=float), float(w.ray_length),
-                       float(s.sensors.noise_std))
+        rays = RaySpec(np.asarray(w.ray_angles, np.float32).astype(np.float64),
+                       float(np.float32(w.ray_length)), float(np.float32(s.sensors.noise_std)))
         return SearchEnv(w.grid_map, limits, rays, 1, self.n_search,
                          tuple(range(self.n_search)), self.n_search)
 
@@ -169,7 +171,8 @@ class MissionBatch:
             strat = registry.make(name, **(kw or {}))
             env = self.env._replace(n_worlds=n)
             strat.reset(env, np.random.default_rng([self.seed, STRATEGY_STREAM]))
-            det = make_detector(detector) if isinstance(detector, str) else detector()
+            det = make_detector(detector, self.scn.mission.confirm_radius) \
+                if isinstance(detector, str) else detector()
             det.reset(env, np.random.default_rng([self.seed, DETECTOR_STREAM]))
             out.append(Group(name, strat, np.arange(w0, w0 + n), det))
             w0 += n
@@ -250,9 +253,9 @@ class MissionBatch:
 
     def _mark(self, p: np.ndarray, obstacle: np.ndarray, active: np.ndarray) -> None:
         """Mark the robot's cell and the free cells its rays end in, from the estimate."""
-        w = self.world
-        ang = p[..., 2:3] + w.ray_angles  # (W, S, K)
-        ends = p[..., None, :2] + w.ray_length * np.stack([np.cos(ang), np.sin(ang)], -1)
+        w, rays = self.world, self.env.rays
+        ang = p[..., 2:3] + rays.angles  # (W, S, K), float32-rounded geometry as the node
+        ends = p[..., None, :2] + rays.length * np.stack([np.cos(ang), np.sin(ang)], -1)
         pts = np.concatenate([p[..., None, :2], ends], axis=2)  # (W, S, K+1, 2)
         cr = w.cell_of(pts)
         on = (cr[..., 0] >= 0) & w.free_mask[np.maximum(cr[..., 1], 0), np.maximum(cr[..., 0], 0)]
