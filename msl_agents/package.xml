@@ -11,6 +11,8 @@
   <!-- offline tools only (msl_agents.benchmark, training): the world model and the MDP agent core -->
   <exec_depend>msl_sim</exec_depend>
   <exec_depend>msl_planner</exec_depend>
+  <exec_depend>msl_localization</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -18,6 +20,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -64,8 +64,8 @@ def linear_rays(pose: np.ndarray, g: np.ndarray, c0: float) -> tuple[np.ndarray,
 def test_registry_names_equal_the_contract_and_baselines_instantiate():
     assert registry.names() == SEARCH_STRATEGIES
     for name in registry.names():
-        if name == "enn" and not registry.available("enn"):
-            continue
+        if name == "enn" and registry.unusable("enn") is not None:
+            continue  # the evolved team needs its module and a policy file
         strat = registry.make(name)
         assert strat.name == name
         assert strat.team_coupled == (name in TEAM_COUPLED_SEARCH)

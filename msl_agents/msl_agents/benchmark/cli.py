@@ -114,14 +114,15 @@ def resolve(args: argparse.Namespace) -> BenchConfig:
                              f"{', '.join(registry.names())}")
     explicit = bool(_split(args.strategies))
     for s in list(strategies):
-        if not registry.available(s):
+        why = registry.unusable(s)
+        if why is not None:
             if explicit:
-                raise ValueError(f"--strategies: {s!r} is not installed on this machine")
+                raise ValueError(f"--strategies: {s!r} cannot run here ({why})")
             strategies.remove(s)
-            cfg.skipped.append(s)
+            cfg.skipped.append(f"{s} ({why})")
     cfg.strategies = strategies
     cfg.scaling_strategies = [s for s in cfg.scaling_strategies
-                              if s in strategies or registry.available(s)]
+                              if s in strategies or registry.unusable(s) is None]
     if cfg.seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {cfg.seeds}")
     from msl_sim.scenario import find_scenario, load_scenario
@@ -194,7 +195,7 @@ def write_outputs(cfg: BenchConfig, reports: list[dict[str, Any]], wall: float) 
     if cfg.max_ticks:
         meta["max_ticks"] = cfg.max_ticks
     if cfg.skipped:
-        meta["not available"] = ",".join(cfg.skipped)
+        meta["skipped"] = "; ".join(cfg.skipped)
     report.write_summary(out / "summary.md", summary, sc, meta)
     (out / "summary.json").write_text(json.dumps(
         {"config": asdict(cfg), "meta": meta, "summary": summary, "scaling": sc},
@@ -214,8 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"msl-benchmark: {exc}", file=sys.stderr)
         return EXIT_INVALID_INPUT
     if cfg.skipped:
-        print(f"msl-benchmark: not available, skipped: {', '.join(cfg.skipped)}",
-              file=sys.stderr)
+        print(f"msl-benchmark: skipped: {'; '.join(cfg.skipped)}", file=sys.stderr)
     t0 = time.perf_counter()
     try:
         reports = execute(cfg, jobs(cfg))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 
 from msl_agents.search.base import SearchStrategy
+from msl_runtime.errors import ConfigError
 
 #: name -> "module:Class" of every strategy.
 STRATEGIES: dict[str, str] = {
@@ -53,6 +54,20 @@ def available(name: str) -> bool:
     except ImportError:
         return False
     return True
+
+
+def unusable(name: str) -> str | None:
+    """Why ``make(name)`` with default arguments would fail (``import: ...`` when the
+    module is missing, ``config: ...`` when e.g. a policy file is missing), or None."""
+    try:
+        cls = get(name)
+    except ImportError as exc:
+        return f"import: {exc}"
+    try:
+        cls()
+    except ConfigError as exc:
+        return f"config: {exc}"
+    return None
 
 
 def make(name: str, **kwargs: object) -> SearchStrategy:
