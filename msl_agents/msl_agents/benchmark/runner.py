@@ -70,7 +70,6 @@ class Group:
     name: str
     strategy: SearchStrategy
     worlds: np.ndarray  # (W_g,) world indices
-    detector: SourceDetector
     label: dict[str, Any] = field(default_factory=dict)  # extra report fields
 
 
@@ -166,16 +165,20 @@ class MissionBatch:
                          tuple(range(self.n_search)), self.n_search)
 
     def _groups(self, groups: list[tuple[str, int, dict]], detector: str | Any) -> list[Group]:
+        """One strategy instance per group; one detector for the whole batch (detectors
+        treat worlds and robots independently and draw no random numbers, so this
+        equals one detector per group or per robot process, at a fraction of the cost)."""
         out, w0 = [], 0
         for name, n, kw in groups:
             strat = registry.make(name, **(kw or {}))
-            env = self.env._replace(n_worlds=n)
-            strat.reset(env, np.random.default_rng([self.seed, STRATEGY_STREAM]))
-            det = make_detector(detector, self.scn.mission.confirm_radius) \
-                if isinstance(detector, str) else detector()
-            det.reset(env, np.random.default_rng([self.seed, DETECTOR_STREAM]))
-            out.append(Group(name, strat, np.arange(w0, w0 + n), det))
+            strat.reset(self.env._replace(n_worlds=n),
+                        np.random.default_rng([self.seed, STRATEGY_STREAM]))
+            out.append(Group(name, strat, np.arange(w0, w0 + n)))
             w0 += n
+        self.detector: SourceDetector = make_detector(detector, self.scn.mission.confirm_radius) \
+            if isinstance(detector, str) else detector()
+        self.detector.reset(self.env._replace(n_worlds=self.W),
+                            np.random.default_rng([self.seed, DETECTOR_STREAM]))
         return out
 
     def _mdp_core(self) -> MdpAgentCore:
@@ -232,22 +235,23 @@ class MissionBatch:
         self.cov.merge_due(t)
         self._mark(p, grad.obstacle[:, :S], active)
         known = self._known_sources(t)
+        obs = SearchObs(t, p, rays, grad.obstacle[:, :S], center, self.cov.copies, known,
+                        active)
         for g in self.groups:
             w0 = int(g.worlds[0])
             ws = slice(w0, w0 + len(g.worlds))  # groups are contiguous: views, no copies
-            obs = SearchObs(t, p[ws], rays[ws], grad.obstacle[ws, :S], center[ws],
+            sub = SearchObs(t, p[ws], rays[ws], obs.ray_obstacle[ws], center[ws],
                             self.cov.copies[ws], known[ws], active[ws])
-            cmd[ws, :S] = np.where(obs.active[..., None], g.strategy.act(obs), 0.0)
-            for det in g.detector.update(obs):
-                w = w0 + int(det.world)
-                if self.done[w]:
-                    continue
-                d = det._replace(world=w)
-                self.reports.offer(t, (w, d))
-                self.mdp_inbox.offer(t, (w, d))
-                self._new_reports.append((t, (w, d)))
-                self.seen_reports.offer(t, (w, d.x, d.y))
-                self.declared[w].append((d.x, d.y, t, self.names[d.robot]))
+            cmd[ws, :S] = np.where(sub.active[..., None], g.strategy.act(sub), 0.0)
+        for d in self.detector.update(obs):
+            w = int(d.world)
+            if self.done[w]:
+                continue
+            self.reports.offer(t, (w, d))
+            self.mdp_inbox.offer(t, (w, d))
+            self._new_reports.append((t, (w, d)))
+            self.seen_reports.offer(t, (w, d.x, d.y))
+            self.declared[w].append((d.x, d.y, t, self.names[d.robot]))
         self.cov.publish_due(t)
         return cmd
 

@@ -5,7 +5,7 @@
 returns the validated :class:`~msl_sim.scenario.Scenario`); ``msl-scenario
 generate FAMILY --seed N`` writes it as YAML. The same (family, seed) always
 gives the same scenario (the generator draws from
-``numpy.random.default_rng([crc32(family), seed])`` only; bump
+``numpy.random.default_rng([crc32(family), seed, 1])`` only; bump
 :data:`GENERATOR_VERSION` whenever that changes what a seed gives).
 
 Families (sizes in m; resolution 1 m, so cells = metres):
@@ -75,8 +75,11 @@ from msl_sim.scenario.maps import FREE_CHAR, OBSTACLE_CHAR, spread_poses
 from msl_sim.scenario.parse import parse_scenario
 from msl_sim.scenario.spec import Scenario
 
-#: Bump when a (family, seed) pair would generate a different scenario.
+#: Bump when a (family, seed) pair would generate a different scenario (v2: max_time
+#: 1.5 T_cov instead of 2 T_cov; the worlds themselves are those of v1).
 GENERATOR_VERSION = 2
+#: Mixed into the generator's seed; bump (with GENERATOR_VERSION) only to draw new worlds.
+_WORLD_STREAM = 1
 
 #: Seeds of the benchmark's worlds (``msl-benchmark --seeds N`` uses 0..N-1).
 BENCHMARK_SEEDS = range(0, 10_000)
@@ -456,7 +459,7 @@ def generate(family: str, seed: int) -> dict:
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
     fam = FAMILIES[family]
-    rng = np.random.default_rng([zlib.crc32(family.encode()), int(seed), GENERATOR_VERSION])
+    rng = np.random.default_rng([zlib.crc32(family.encode()), int(seed), _WORLD_STREAM])
     for _ in range(_ATTEMPTS):
         d = _draft(fam, rng, seed)
         if d is None:
