@@ -60,7 +60,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     scn = generate_scenario(args.family, args.seed)
-    names = [n for n in registry.names() if registry.available(n)]
+    names = [n for n in registry.names() if registry.unusable(n) is None]
     print(f"{scn.summary()}; load average {os.getloadavg()[0]:.1f}")
     rows = [("sim (W=1)", lambda: _sim_cost(scn, 1, args.ticks)),
             (f"sim (W={len(names)})", lambda: _sim_cost(scn, len(names), args.ticks))]
