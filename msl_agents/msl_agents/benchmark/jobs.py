@@ -5,7 +5,9 @@ A :class:`Job` is one :class:`~msl_agents.benchmark.runner.MissionBatch`:
 * a generated world (``family``, ``seed``): every strategy drives one world of
   the batch (the world differs per seed, so strategies share the batch);
 * a scenario file (``path``): one strategy drives ``n_worlds`` worlds (seeds
-  ``0 .. n_worlds − 1`` are the worlds of one batch on the same world).
+  ``0 .. n_worlds − 1`` are the worlds of one batch on the same world);
+* the scaling study (``n_search`` set): the same world with another team size and,
+  for every size, the mission length the generator gives a single agent.
 
 :func:`run_job` is a top-level function so a process pool can run it.
 """
@@ -54,11 +56,14 @@ def load(job: Job) -> Any:
 
         scn = load_scenario(find_scenario(job.path))
     if job.n_search is not None:
-        scn = with_team(scn, job.n_search)
-        if job.family:  # the same world, renamed so results say which team it was
-            from dataclasses import replace
+        from dataclasses import replace
 
-            scn = replace(scn, name=f"{scn.name}_n{job.n_search}")
+        from msl_sim.scenario.generate import max_time_for
+
+        # the same world and mission length for every team size: long enough for one agent
+        mission = replace(scn.mission, max_time=max(scn.mission.max_time, max_time_for(scn, 1)))
+        scn = replace(with_team(scn, job.n_search), mission=mission,
+                      name=f"{scn.name}_n{job.n_search}")
     return scn
 
 

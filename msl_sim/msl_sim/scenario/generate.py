@@ -424,13 +424,18 @@ def _draft(fam: Family, rng: np.random.Generator, seed: int) -> dict | None:
     return d
 
 
+def max_time_for(scn: Scenario, n_search: int | None = None) -> float:
+    """The generator's max_time (s) for ``scn`` with ``n_search`` search agents (default
+    the scenario's): MAX_TIME_FACTOR · T_cov, at least MIN_MAX_TIME_S, rounded up to 10 s."""
+    t_cov = coverage_time(scn, n_search)
+    return float(10 * math.ceil(max(MAX_TIME_FACTOR * t_cov, MIN_MAX_TIME_S) / 10))
+
+
 def _finish(fam: Family, d: dict) -> bool:
     """Set max_time from T_cov and check the family's own invariants; False to retry."""
     d["mission"]["max_time"] = 1.0  # placeholder: parse needs a positive value
     scn = parse_scenario(d)
-    t_cov = coverage_time(scn)
-    d["mission"]["max_time"] = float(10 * math.ceil(max(MAX_TIME_FACTOR * t_cov,
-                                                        MIN_MAX_TIME_S) / 10))
+    d["mission"]["max_time"] = max_time_for(scn)
     if fam.name == "dead_space":
         return dead_fraction(scn) >= DEAD_FRACTION
     return True
