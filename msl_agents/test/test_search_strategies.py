@@ -284,3 +284,16 @@ def test_gso_follows_a_brighter_neighbour_and_adapts_its_radius():
     assert gso.leader[0, 0] == 1  # robot 2 is brighter but out of range
     assert gso.leader[0, 2] == -1  # the brightest has no brighter neighbour
     assert gso.rd[0, 0] == pytest.approx(12.0)  # n_t - |N| > 0 pushes r_d up, capped at r_s
+
+
+def test_a_robots_numbers_do_not_depend_on_its_batch_mates():
+    pose = np.array([[[6.0, 6.0, 0.4], [1.3, 5.0, 3.0]]])  # robot 1 faces the west wall
+    rays, center = linear_rays(pose, np.array([0.03, 0.01]), 0.3)
+    rays[0, 1, 0] = np.nan  # robot 1 has a ray in the wall: the general fit
+    spec = RaySpec(ANGLES, 1.5, 0.01)
+    both = gradient_estimate(rays, center, pose[..., 2], spec)
+    alone = gradient_estimate(rays[:, :1], center[:, :1], pose[:, :1, 2], spec)
+    assert np.array_equal(both[0][:, :1], alone[0]) and np.array_equal(both[1][:, :1], alone[1])
+    av = MapAvoider(open_map())
+    h = np.array([[4.0, 3.0]])  # robot 0's heading is clear but not wrapped
+    assert np.array_equal(av.steer(pose[..., :2], h)[:, :1], av.steer(pose[:, :1, :2], h[:, :1]))

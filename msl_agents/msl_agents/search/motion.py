@@ -101,8 +101,8 @@ class MapAvoider:
 
     def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
-        if self.clear(xy, heading).all():
-            return heading
+        if self.clear(xy, heading).all():  # the same result as below, per element
+            return wrap_angle(heading)
         cand = heading[..., None] + self.OFFSETS  # (W, R, C)
         ok = self.clear(xy[..., None, :], cand)
         first = np.argmax(ok, axis=-1)
@@ -125,8 +125,18 @@ def gradient_estimate(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
             (``spec.noise_std``; a floor of 1e-6 keeps it finite).
     """
     ok = np.isfinite(rays) & np.isfinite(center)[..., None]
-    if ok.all():
-        return _gradient_all_rays(rays, center, yaw, spec)
+    fast = _gradient_all_rays(rays, center, yaw, spec)  # every robot whose rays all read
+    full = ok.all(axis=-1)
+    if full.all():
+        return fast
+    slow = _gradient_masked(rays, center, yaw, spec, ok)
+    # per robot, never per batch: a robot's numbers must not depend on its batch-mates
+    return (np.where(full[..., None], fast[0], slow[0]), np.where(full, fast[1], slow[1]))
+
+
+def _gradient_masked(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray, spec: RaySpec,
+                     ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`gradient_estimate` over the rays in ``ok`` (the general least-squares fit)."""
     ang = yaw[..., None] + np.asarray(spec.angles)  # (W, R, K)
     px, py = spec.length * np.cos(ang), spec.length * np.sin(ang)
     d = np.where(ok, rays - np.where(np.isfinite(center), center, 0.0)[..., None], 0.0)
