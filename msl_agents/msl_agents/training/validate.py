@@ -4,8 +4,10 @@
         [--heldout N] [--heldout-base 424242] [--workers 2] [--out DIR]
 
 For each *world set* — the shipped scenarios (``--shipped``: ``--seeds`` runs
-each) and ``--heldout`` generated worlds from a seed base training never uses
-(all training families plus the held-out ``caves`` family, one run each) —
+each) and ``--heldout`` generated worlds (one run each): the benchmark
+families at seeds from ``VALIDATION_SEEDS`` (never trained on, never
+benchmarked; group ``heldout``) and this package's ``caves`` family, a kind of
+world training never sees (group ``heldout_family``) —
 every strategy runs with the same seeds: each ENN policy given, the lawnmower
 at the scripted driver's defaults (0.5 m/s) and a fast lawnmower (thrust 2,
 1.5 m/s). Runs use :func:`msl_agents.training.rollout.run_teams` with the
@@ -42,7 +44,7 @@ from msl_agents.search.enn import EnnStrategy
 from msl_agents.training.baselines import LawnmowerStrategy
 from msl_agents.training.evaluation import world_for
 from msl_agents.training.rollout import run_teams
-from msl_agents.training.worlds import FAMILIES, HELDOUT_FAMILIES, world_seed
+from msl_agents.training.worlds import HELDOUT_FAMILIES, TRAIN_FAMILIES, world_seed
 
 __all__ = ["main", "run_one", "summarise", "wilson"]
 
@@ -67,9 +69,9 @@ def _strategy(kind: str, arg: str) -> SearchStrategy:
 
 
 def run_one(world: int | str, family: str | None, kind: str, arg: str, n_runs: int,
-            seed: int) -> dict[str, Any]:
+            seed: int, pool: str = "validation") -> dict[str, Any]:
     """``n_runs`` runs of one strategy on one world; per-run results as lists."""
-    w = world_for(world, family)
+    w = world_for(world, family, pool)
     sc = w.scenario
     n_ticks = round(sc.mission.max_time / w.dt)
     t0 = time.perf_counter()
@@ -118,8 +120,9 @@ def summarise(runs: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def _jobs(args: argparse.Namespace) -> list[tuple[str, tuple]]:
-    strategies = [("enn", p) for p in (args.policy or [""])]
-    strategies += [("lawnmower", "0.5"), ("lawnmower", "1.5")]
+    strategies = [] if args.baselines_only else [("enn", p) for p in (args.policy or [""])]
+    if not args.enn_only:
+        strategies += [("lawnmower", "0.5"), ("lawnmower", "1.5")]
     jobs: list[tuple[str, tuple]] = []
     if args.shipped:
         from msl_sim.scenario import list_scenarios
@@ -127,13 +130,14 @@ def _jobs(args: argparse.Namespace) -> list[tuple[str, tuple]]:
         for name in list_scenarios():
             for kind, arg in strategies:
                 jobs.append(("shipped", (name, None, kind, arg, args.seeds,
-                                         int(world_for(name, None).scenario.seed))))
-    fams = FAMILIES + HELDOUT_FAMILIES
+                                         int(world_for(name, None).scenario.seed), "shipped")))
+    fams = [(f, "validation") for f in TRAIN_FAMILIES] + [(f, "own") for f in HELDOUT_FAMILIES]
     for k in range(args.heldout):
-        fam = fams[k % len(fams)]
+        fam, pool = fams[k % len(fams)]
         ws = world_seed(args.heldout_base, 7, k)
+        group = "heldout" if pool == "validation" else "heldout_family"
         for kind, arg in strategies:
-            jobs.append(("heldout", (ws, fam, kind, arg, 1, ws % (2**31))))
+            jobs.append((group, (ws, fam, kind, arg, 1, ws % (2**31), pool)))
     return jobs
 
 
@@ -153,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--heldout-base", type=int, default=424242)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=Path("enn_validation"))
+    p.add_argument("--enn-only", action="store_true", help="skip the lawnmower baselines")
+    p.add_argument("--baselines-only", action="store_true", help="only the lawnmower baselines")
     a = p.parse_args(argv)
     jobs = _jobs(a)
     t0 = time.perf_counter()
