@@ -2,10 +2,14 @@
 
 The ROS half runs ``msl-mission --search NAME`` (the search-agent node and the
 MDP agent as processes, lockstep) and compares its report.json with
-:func:`msl_agents.benchmark.runner.run_mission` on the same scenario and seed:
-the confirmed sources, their confirmation times (within two ticks), the
-reports and false reports. It is skipped while ``msl-mission`` has no
-``--search`` option or the ``search-agent`` entry point is not installed.
+:func:`msl_agents.benchmark.runner.run_mission` on the same scenario and seed.
+They are expected to be *exactly* equal (a scratch merge of the node, mission
+and bench branches gave bit-identical poses and commands for every tick for
+lawnmower, random_walk and frontier): the same termination and tick count,
+the same reports, confirmations and their stamps. It is skipped while
+``msl-mission`` has no ``--search`` option or the ``search-agent`` entry point
+is not installed. The scenario's long lockstep timeout keeps a loaded
+machine from closing a tick early (which would make the graph's run differ).
 The runner half (always run) checks the runner is deterministic and writes
 every key of the simulator's report.
 """
@@ -25,6 +29,8 @@ from msl_sim.scenario import load_scenario
 SCENARIO = Path(__file__).resolve().parent / "data" / "agreement_room.yaml"
 SEED = 5
 STRATEGY = "lawnmower"
+#: the deterministic sweep and a strategy that draws per-robot random numbers
+AGREEMENT = ("lawnmower", "random_walk")
 
 
 def _mission_supports_search() -> bool:
@@ -52,22 +58,20 @@ def test_runner_half_is_deterministic_and_reports_the_simulator_keys():
 @pytest.mark.ros
 @pytest.mark.skipif(not _mission_supports_search(),
                     reason="msl-mission --search / search-agent not installed yet")
-def test_runner_reproduces_the_ros_graph_report(ros_env, tmp_path):
+@pytest.mark.parametrize("strategy", AGREEMENT)
+def test_runner_reproduces_the_ros_graph_report(ros_env, tmp_path, strategy):
     out = tmp_path / "m"
     proc = subprocess.run(["msl-mission", str(SCENARIO), "-o", str(out), "--no-record",
-                           "--seed", str(SEED), "--search", STRATEGY],
+                           "--seed", str(SEED), "--search", strategy],
                           env=ros_env, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     ros = json.loads((out / "report.json").read_text())
-    head = run_mission(load_scenario(SCENARIO), SEED, STRATEGY)
-    dt = load_scenario(SCENARIO).mission.dt
-    assert ros["sources_confirmed"] == head["sources_confirmed"]
-    assert ros["false_reports"] == head["false_reports"]
-    assert ros["reports_received"] == head["reports_received"]
+    assert ros.get("lockstep_timeouts", 0) == 0, "a tick closed early: not reproducible"
+    head = run_mission(load_scenario(SCENARIO), SEED, strategy)
+    for key in ("termination", "ticks", "sources_confirmed", "false_reports",
+                "false_confirmations", "reports_received"):
+        assert ros[key] == head[key], key
     for s_ros, s_head in zip(ros["sources"], head["sources"], strict=True):
-        for key in ("reported_at_s", "confirmed_at_s"):
-            if s_ros[key] is None or s_head[key] is None:
-                assert s_ros[key] == s_head[key], key
-            else:
-                assert abs(s_ros[key] - s_head[key]) <= 2 * dt + 1e-9, key
-    assert ros["termination"] == head["termination"]
+        for key in ("reported_at_s", "confirmed_at_s", "error_m"):
+            assert s_ros[key] == pytest.approx(s_head[key], abs=1e-9) \
+                if s_ros[key] is not None else s_head[key] is None, key

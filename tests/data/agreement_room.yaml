@@ -1,6 +1,7 @@
 # A small world for the runner-vs-ROS agreement test (tests/test_benchmark_agreement.py):
 # 20 x 12 m with one interior wall, two well separated sources, two search agents and
 # the MDP agent, a 0.2 s tick (as the generated families) and a short mission.
+# A long lockstep timeout: a tick is never closed before every robot answered.
 name: agreement_room
 seed: 11
 world:
@@ -30,3 +31,4 @@ robots:
 mission:
   dt: 0.2
   max_time: 200.0
+  lockstep_timeout: 30.0   # wall s: a loaded machine must not drop a tick (the runs must agree)
