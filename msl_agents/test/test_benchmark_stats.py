@@ -99,3 +99,6 @@ def test_quick_run_writes_results_summary_and_plots(tmp_path):
     assert "P(fail)" in text and "Scaling" in text
     for f in ("fraction_found.png", "success.png", "scaling.png", "summary.json"):
         assert (out / f).stat().st_size > 0
+    again = tmp_path / "again"  # the tables can be rebuilt from the saved reports
+    assert cli.main(["--from-reports", str(out / "reports.jsonl"), "--out", str(again)]) == 0
+    assert (again / "results.csv").read_text() == (out / "results.csv").read_text()

@@ -10,7 +10,8 @@ all strategies batched on it); scenario files run N seeds as the worlds of
 one batch per strategy. Then the scaling study (the same worlds with 1, 2, 4
 and 8 search agents). Writes ``DIR/results.csv`` (one row per mission),
 ``DIR/summary.md`` (and ``summary.json``), ``fraction_found.png``,
-``success.png`` and ``scaling.png``. Exit 2 on bad arguments.
+``success.png`` and ``scaling.png``; ``DIR/reports.jsonl`` collects every
+mission report as its batch finishes. Exit 2 on bad arguments.
 """
 
 from __future__ import annotations
@@ -79,6 +80,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--scaling-strategies", default="lawnmower,frontier,enn")
     ap.add_argument("--ci", choices=("wilson", "exact"), default="wilson",
                     help="binomial interval: Wilson score or Clopper-Pearson (exact)")
+    ap.add_argument("--from-reports", nargs="+", default=[], metavar="JSONL",
+                    help="run nothing: rebuild the tables and plots from reports.jsonl files "
+                         "of earlier runs (e.g. the baselines' run plus an enn-only run)")
     return ap
 
 
@@ -152,24 +156,34 @@ def jobs(cfg: BenchConfig) -> list[Job]:
 
 
 def execute(cfg: BenchConfig, todo: list[Job]) -> list[dict[str, Any]]:
-    """Run the jobs (a process pool when workers > 1) with a progress bar; all reports."""
+    """Run the jobs (a process pool when workers > 1) with a progress bar; all reports.
+
+    Every finished batch's reports are appended to ``DIR/reports.jsonl`` at once, so
+    a long run that is stopped keeps what it did.
+    """
     from tqdm import tqdm
 
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
     total = sum(len(j.strategies) * j.n_worlds for j in todo)
     reports: list[dict[str, Any]] = []
-    with tqdm(total=total, unit="mission", desc="msl-benchmark", file=sys.stderr) as bar:
+    with tqdm(total=total, unit="mission", desc="msl-benchmark", file=sys.stderr) as bar, \
+            (out / "reports.jsonl").open("w") as log:
+        def done(reps: list[dict[str, Any]]) -> None:
+            reports.extend(reps)
+            for r in reps:
+                log.write(json.dumps(r, default=str) + "\n")
+            log.flush()
+            bar.update(len(reps))
+
         if cfg.workers == 1:
             for j in todo:
-                reps = run_job(j)
-                reports += reps
-                bar.update(len(reps))
+                done(run_job(j))
             return reports
         with ProcessPoolExecutor(max_workers=cfg.workers) as pool:
             futs = {pool.submit(run_job, j): j for j in todo}
             for fut in as_completed(futs):
-                reps = fut.result()
-                reports += reps
-                bar.update(len(reps))
+                done(fut.result())
     return reports
 
 
@@ -206,6 +220,20 @@ def write_outputs(cfg: BenchConfig, reports: list[dict[str, Any]], wall: float) 
     return out
 
 
+def _load_reports(paths: list[str], cfg: BenchConfig) -> list[dict[str, Any]]:
+    """Mission reports from reports.jsonl files; the last one wins for a repeated mission."""
+    seen: dict[tuple, dict[str, Any]] = {}
+    for p in paths:
+        for line in Path(p).read_text().splitlines():
+            if line.strip():
+                r = json.loads(line)
+                seen[(r.get("study"), r["scenario"], r.get("mission_seed"), r["strategy"])] = r
+    reports = list(seen.values())
+    cfg.strategies = sorted({r["strategy"] for r in reports})
+    cfg.families = sorted({r.get("family", "") for r in reports if r.get("study") == "main"})
+    return reports
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point ``msl-benchmark``; returns the exit code."""
     args = _parser().parse_args(argv)
@@ -218,7 +246,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"msl-benchmark: skipped: {'; '.join(cfg.skipped)}", file=sys.stderr)
     t0 = time.perf_counter()
     try:
-        reports = execute(cfg, jobs(cfg))
+        reports = _load_reports(args.from_reports, cfg) if args.from_reports else \
+            execute(cfg, jobs(cfg))
     except (OSError, ValueError, ConfigError) as exc:  # e.g. no room for the team
         print(f"msl-benchmark: {exc}", file=sys.stderr)
         return EXIT_INVALID_INPUT
