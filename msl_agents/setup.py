@@ -11,6 +11,7 @@ ENTRY_POINTS: list[str] = [
     "msl-optbench = msl_agents.optbench:main",
     "msl-train = msl_agents.training.train:main",
     "scripted-driver = msl_agents.scripted_driver:main",
+    "search-agent = msl_agents.search_agent.node:main",
 ]
 
 setup(

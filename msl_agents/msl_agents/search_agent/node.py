@@ -1,0 +1,315 @@
+"""The ``search-agent`` node: one search robot (or a team-coupled team) per process.
+
+Thin shell around :class:`msl_agents.search_agent.core.SearchAgentCore`: it
+converts messages, pairs each robot's gradient with its pose estimate of the same
+stamp (:class:`~msl_agents.search_agent.ticks.TickPairer`), calls the core once per
+tick and publishes. Parameters: :class:`~msl_agents.search_agent.config.SearchAgentConfig`
+(``config/search_agent.yaml``).
+
+Subscribes (relative names resolve in the robot's namespace ``/agent_k``):
+``gradient`` (GradientReading) and ``pose`` (PoseWithCovarianceStamped: the pose
+*estimate*, never ground truth), both with ``sensor_qos``; ``/map`` (latched);
+``/coverage_map`` (transient local: a late or restarted agent gets every peer's
+latest map); ``/sources/reported`` and ``/sources/confirmed`` (known sources).
+
+Publishes ``cmd_vel`` (TwistStamped, exactly one per tick, stamped with the
+reading's stamp: lockstep), ``/coverage_map`` (its copy, when it changed, at most
+every ``COVERAGE_PERIOD_S``) and ``/sources/reported`` (the detector's reports,
+stamped with the reading's stamp, frame map, status REPORTED). Within a tick the
+coverage map and reports go out before the command, so they are on their way
+before the simulator advances.
+
+Run: ``search-agent --ros-args -r __ns:=/agent_0 -p team_size:=2 -p use_sim_time:=true``;
+team-coupled: ``search-agent --ros-args -p strategy:=pso -p robots:=[agent_0,agent_1]``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
+from nav_msgs.msg import OccupancyGrid
+from rclpy.node import Node
+
+from msl_agents.search import registry
+from msl_agents.search.base import SearchStrategy
+from msl_agents.search_agent import config as K
+from msl_agents.search_agent.core import Reading, SearchAgentCore, StepResult
+from msl_agents.search_agent.ticks import Tick, TickPairer
+from msl_interfaces.msg import GradientReading, SourceReport
+from msl_runtime import contract as C
+from msl_runtime import params as P
+from msl_runtime.errors import ParameterError
+from msl_runtime.grid import GridMap
+from msl_runtime.msgconv import grid_from_msg, grid_to_msg, msg_to_values, pose_xyyaw
+from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
+from msl_runtime.ros_common import to_time_msg as _time
+
+#: /coverage_map publisher: latched like contract.COVERAGE_MAP, with a writer history
+#: deep enough that no publication is overwritten before every peer has it (a lost
+#: intermediate map would change *when* peers merge what it carried).
+COVERAGE_PUB = C.QosSpec(C.Reliability.RELIABLE, C.Durability.TRANSIENT_LOCAL, 10)
+#: /coverage_map subscription: a burst of latched maps from every peer at start-up.
+COVERAGE_SUB = C.QosSpec(C.Reliability.RELIABLE, C.Durability.TRANSIENT_LOCAL, 100)
+
+
+def make_strategy(cfg: K.SearchAgentConfig) -> SearchStrategy:
+    """The strategy instance (for ``enn`` with its policy file loaded and validated).
+
+    Raises:
+        ParameterError / PolicyError: unknown strategy, unusable policy file.
+    """
+    if cfg.strategy == "enn":
+        from msl_agents.enn.policy import load_policy
+        from msl_agents.search.enn import EnnStrategy
+
+        return EnnStrategy(load_policy(cfg.policy or None))
+    try:
+        return registry.make(cfg.strategy)
+    except (KeyError, ImportError) as exc:
+        raise ParameterError("strategy", str(exc)) from None
+
+
+def reading_from_msg(msg: GradientReading) -> Reading:
+    """A :class:`Reading` of a message; raises ValueError when it is malformed."""
+    rays = np.asarray(msg.concentration, dtype=float)
+    obst = np.asarray(msg.obstacle, dtype=bool)
+    ang = np.asarray(msg.ray_angles, dtype=float)
+    if not (len(rays) == len(obst) == len(ang)) or len(ang) == 0:
+        raise ValueError(f"{len(ang)} ray angles, {len(rays)} concentrations, "
+                         f"{len(obst)} obstacle flags")
+    if np.any(np.isinf(rays)) or not np.all(np.isfinite(ang)):
+        raise ValueError("infinite concentration or non-finite ray angle")
+    if not (math.isfinite(msg.ray_length) and msg.ray_length > 0):
+        raise ValueError(f"ray_length {msg.ray_length}")
+    if not (math.isfinite(msg.noise_std) and msg.noise_std >= 0):
+        raise ValueError(f"noise_std {msg.noise_std}")
+    if math.isinf(msg.center_concentration):
+        raise ValueError("infinite centre concentration")
+    return Reading(rays, obst, float(msg.center_concentration), ang, float(msg.ray_length),
+                   float(msg.noise_std))
+
+
+class SearchAgentNode(Node):
+    """See the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__(K.NODE_NAME)
+        P.declare(self, K.SearchAgentConfig)
+        self.cfg: K.SearchAgentConfig = P.read(self, K.SearchAgentConfig)
+        ns = self.get_namespace()
+        self.team_index, self.team_size = K.team_indices(self.cfg, ns)
+        self.names = [r or ns.strip("/").split("/")[-1] for r in self.cfg.robots]
+        self.strategy = make_strategy(self.cfg)  # fail fast on a bad policy (exit 2)
+        self.detector = K.make_detector(self.cfg)
+        self.throttle = Throttle(2.0)
+        self.pairer: TickPairer[Reading, np.ndarray] = TickPairer(len(self.names),
+                                                                  self.cfg.max_pending)
+        self.grid: GridMap | None = None
+        self.core: SearchAgentCore | None = None
+        self.waiting: list[Tick] = []  # released before /map arrived
+        self.early: list[tuple[str, object]] = []  # coverage/reports before the core exists
+        self.report_ids = [0] * len(self.names)
+        self.stamps = {}  # tick stamp (ns) -> builtin_interfaces/Time of the reading
+        self.pub_cmd = [fast_publisher(self, TwistStamped, self._topic(r, C.CMD_VEL),
+                                       C.CMD_VEL.qos) for r in self.cfg.robots]
+        self.pub_cov = fast_publisher(self, OccupancyGrid, C.COVERAGE_MAP.name, COVERAGE_PUB)
+        self.pub_rep = fast_publisher(self, SourceReport, C.SOURCES_REPORTED.name,
+                                      C.SOURCES_REPORTED.qos)
+        sensor = qos(C.sensor_subscription(self.cfg.sensor_qos))
+        for i, robot in enumerate(self.cfg.robots):
+            self.create_subscription(GradientReading, self._topic(robot, C.GRADIENT),
+                                     lambda m, i=i: self._on_gradient(i, m), sensor)
+            self.create_subscription(PoseWithCovarianceStamped, self._topic(robot, C.POSE),
+                                     lambda m, i=i: self._on_pose(i, m), sensor)
+        self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
+        self.create_subscription(OccupancyGrid, C.COVERAGE_MAP.name, self._on_coverage,
+                                 qos(COVERAGE_SUB))
+        self.create_subscription(SourceReport, C.SOURCES_REPORTED.name,
+                                 lambda m: self._on_source(m, confirmed=False),
+                                 qos(C.SOURCES_REPORTED.qos))
+        self.create_subscription(SourceReport, C.SOURCES_CONFIRMED.name,
+                                 lambda m: self._on_source(m, confirmed=True),
+                                 qos(C.SOURCES_CONFIRMED.qos))
+        self.get_logger().info(
+            f"search agent {self.names} (team index {list(self.team_index)} of "
+            f"{self.team_size}): strategy {self.cfg.strategy}, detector {self.cfg.detector}, "
+            f"seed {self.cfg.seed}, sensor QoS {self.cfg.sensor_qos}")
+
+    @staticmethod
+    def _topic(robot: str, spec: C.TopicSpec) -> str:
+        return C.robot_topic(robot, spec) if robot else spec.name
+
+    def _warn(self, key: str, text: str) -> None:
+        if self.throttle(key):
+            self.get_logger().warning(text)
+
+    # ------------------------------------------------------------ inputs
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        try:
+            gm = grid_from_msg(msg)
+        except ValueError as exc:
+            self._warn("map", f"dropping malformed /map: {exc}")
+            return
+        if self.grid is not None:
+            same = (gm.grid.shape == self.grid.grid.shape and gm.resolution == self.grid.resolution
+                    and np.array_equal(gm.grid, self.grid.grid))
+            if not same:
+                self._warn("map_changed", "/map changed during the mission: keeping the first")
+            return
+        self.grid = gm
+        waiting, self.waiting = self.waiting, []
+        for tick in waiting:
+            self._handle(tick)
+
+    def _on_gradient(self, i: int, msg: GradientReading) -> None:
+        try:
+            rd = reading_from_msg(msg)
+            if self.core is not None:
+                self.core.check_reading(rd)
+        except ValueError as exc:
+            self._warn(f"grad{i}", f"dropping malformed gradient of {self.names[i]}: {exc}")
+            return
+        self._released(self.pairer.add_gradient(i, self._stamp(msg), rd))
+
+    def _on_pose(self, i: int, msg: PoseWithCovarianceStamped) -> None:
+        x, y, yaw = pose_xyyaw(msg.pose.pose)
+        if not all(math.isfinite(v) for v in (x, y, yaw)) or msg.header.frame_id not in (
+                C.MAP_FRAME, ""):
+            self._warn(f"pose{i}", f"dropping malformed pose of {self.names[i]} "
+                       f"(frame {msg.header.frame_id!r}, x {x}, y {y}, yaw {yaw})")
+            return
+        self._released(self.pairer.add_pose(i, self._stamp(msg), np.array([x, y, yaw])))
+
+    def _stamp(self, msg: object) -> int:
+        ns = stamp_ns(msg.header.stamp)
+        self.stamps.setdefault(ns, msg.header.stamp)
+        return ns
+
+    def _on_coverage(self, msg: OccupancyGrid) -> None:
+        if self.core is None:
+            self.early.append(("coverage", msg))
+            del self.early[:-4 * self.cfg.max_pending]
+            return
+        g = self.grid
+        try:
+            o = msg.info.origin.position
+            if (msg.info.width, msg.info.height) != (g.cols, g.rows) or not all(
+                    math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9) for a, b in (
+                        (msg.info.resolution, g.resolution), (o.x, g.origin[0]),
+                        (o.y, g.origin[1]))) or msg.header.frame_id != C.MAP_FRAME:
+                raise ValueError(f"{msg.info.width}x{msg.info.height} cells of "
+                                 f"{msg.info.resolution} m in frame {msg.header.frame_id!r} "
+                                 f"do not match /map")
+            on_time = self.core.receive_coverage(msg_to_values(msg),
+                                                 from_time_msg(msg.header.stamp))
+        except ValueError as exc:
+            self._warn("coverage", f"dropping malformed /coverage_map: {exc}")
+            return
+        if not on_time:
+            self._warn("coverage_late", "a peer's /coverage_map arrived after its merge tick "
+                       f"({self.core.late_maps} so far): this run is not reproducible")
+
+    def _on_source(self, msg: SourceReport, confirmed: bool) -> None:
+        want = SourceReport.STATUS_CONFIRMED if confirmed else SourceReport.STATUS_REPORTED
+        x, y = msg.position.x, msg.position.y
+        if msg.status != want or not (math.isfinite(x) and math.isfinite(y)) or \
+                msg.header.frame_id != C.MAP_FRAME:
+            self._warn(f"source{confirmed}", f"dropping malformed source message (status "
+                       f"{msg.status}, frame {msg.header.frame_id!r}, ({x}, {y}))")
+            return
+        if not confirmed and msg.robot in self.names:
+            return  # our own report: the core added it when it was made
+        if self.core is None:
+            self.early.append(("confirmed" if confirmed else "reported", msg))
+            del self.early[:-4 * self.cfg.max_pending]
+            return
+        add = self.core.receive_confirmation if confirmed else self.core.receive_report
+        add(from_time_msg(msg.header.stamp), x, y)
+
+    # ------------------------------------------------------------ ticks
+    def _released(self, ticks: list[Tick]) -> None:
+        for tick in ticks:
+            if not tick.any_complete:
+                self._warn("incomplete", f"tick {tick.stamp_ns * 1e-9:.3f} s given up: no "
+                           "pose estimate or no reading of its stamp came")
+                self.stamps.pop(tick.stamp_ns, None)
+                continue
+            if self.grid is None:
+                self.waiting.append(tick)
+                del self.waiting[:-self.cfg.max_pending]
+                continue
+            self._handle(tick)
+
+    def _make_core(self, first: Reading) -> None:
+        seed = self.cfg.seed
+        self.core = SearchAgentCore(
+            self.grid, self.strategy, self.detector, self.cfg.limits(), first,
+            self.team_index, self.team_size,
+            np.random.default_rng([seed, K.STRATEGY_STREAM]),
+            np.random.default_rng([seed, K.DETECTOR_STREAM]))
+        early, self.early = self.early, []
+        for kind, msg in early:
+            if kind == "coverage":
+                self._on_coverage(msg)
+            else:
+                self._on_source(msg, confirmed=kind == "confirmed")
+
+    def _handle(self, tick: Tick) -> None:
+        stamp = self.stamps.pop(tick.stamp_ns, None) or _time(tick.stamp_ns * 1e-9)
+        for s in [s for s in self.stamps if s < tick.stamp_ns]:
+            del self.stamps[s]
+        if self.core is None:
+            self._make_core(next(g for g in tick.gradients if g is not None))
+        grads = [g if c else None for g, c in zip(tick.gradients, tick.complete, strict=True)]
+        try:
+            for g in grads:
+                if g is not None:
+                    self.core.check_reading(g)
+        except ValueError as exc:
+            self._warn("rays", f"tick dropped: {exc}")
+            return
+        res = self.core.step(from_time_msg(stamp), grads, list(tick.poses))
+        self._publish(stamp, tick, res)
+
+    def _publish(self, stamp: object, tick: Tick, res: StepResult) -> None:
+        for _r, values in res.coverage:
+            msg = grid_to_msg(self.grid, values)
+            msg.header.stamp = stamp
+            self.pub_cov.publish(msg)
+        for d in res.detections:
+            rep = SourceReport()
+            rep.header.stamp = stamp
+            rep.header.frame_id = C.MAP_FRAME
+            rep.status = SourceReport.STATUS_REPORTED
+            rep.robot = self.names[d.robot]
+            rep.id = self.report_ids[d.robot]
+            self.report_ids[d.robot] += 1
+            rep.position.x, rep.position.y = float(d.x), float(d.y)
+            rep.position_std = float(d.position_std)
+            rep.concentration = float(d.concentration)
+            self.pub_rep.publish(rep)
+            self.get_logger().info(f"{rep.robot} reports a source at ({d.x:.2f}, {d.y:.2f}) "
+                                   f"± {d.position_std:.2f} m, concentration "
+                                   f"{d.concentration:.3f}")
+        for r, robot in enumerate(self.cfg.robots):
+            if not tick.complete[r]:
+                continue
+            out = TwistStamped()
+            out.header.stamp = stamp
+            out.header.frame_id = C.base_frame(robot or self.names[r])
+            out.twist.linear.x = float(res.cmd[r, 0])
+            out.twist.angular.z = float(res.cmd[r, 1])
+            self.pub_cmd[r].publish(out)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point ``search-agent``."""
+    return spin_node(SearchAgentNode, "search-agent", args,
+                     schema=(K.SearchAgentConfig, K.PARAM_KEY))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
