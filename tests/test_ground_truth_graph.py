@@ -1,7 +1,7 @@
 """Only the referee, the recorder and evaluation tools may read ground truth.
 
-Starts the whole pipeline (simulator, localization node, scripted drivers and,
-when installed, the MDP agent) and checks the ROS graph: no node except the
+Starts the whole pipeline (simulator, localization node, a scripted driver, a
+search agent and, when installed, the MDP agent) and checks the ROS graph: no node except the
 simulator/referee, a recorder or this test subscribes to a ``ground_truth``
 topic.
 """
@@ -23,9 +23,11 @@ ALLOWED = {"msl_sim", "msl_bag_recorder", "recorder"}
 def test_no_agent_planner_or_localization_node_reads_ground_truth(launch, ros):
     launch(["localization-node", "--ros-args", "-p", "robots:=[agent_0,agent_1,mdp_agent]",
             "-p", "use_sim_time:=true"], name="loc")
-    launch(["scripted-driver", "--ros-args", "-p", "robots:=[agent_0,agent_1]",
+    launch(["scripted-driver", "--ros-args", "-p", "robots:=[agent_0]",
             "-p", "use_sim_time:=true"], name="driver")
-    expected = {"localization", "scripted_driver"}
+    launch(["search-agent", "--ros-args", "-r", "__ns:=/agent_1", "-p", "team_size:=2",
+            "-p", "strategy:=frontier", "-p", "use_sim_time:=true"], name="search_agent")
+    expected = {"localization", "scripted_driver", "search_agent"}
     if shutil.which("mdp-agent"):
         launch(["mdp-agent", "--ros-args", "-r", "__ns:=/mdp_agent", "-p", "use_sim_time:=true"],
                name="mdp")
@@ -48,6 +50,10 @@ def test_no_agent_planner_or_localization_node_reads_ground_truth(launch, ros):
         assert not readers, f"node {ns}/{name} subscribes to {readers}"
         checked += 1
     assert checked >= len(expected)
+    # the search agent steers from the pose estimate and its own readings
+    agent_subs = {t for t, _ in ros.get_subscriber_names_and_types_by_node("search_agent",
+                                                                           "/agent_1")}
+    assert {"/agent_1/pose", "/agent_1/gradient", "/coverage_map"} <= agent_subs, agent_subs
     # and the referee does read the estimates it scores
     sim_subs = {t for t, _ in ros.get_subscriber_names_and_types_by_node("msl_sim", "/")}
     assert "/agent_0/pose" in sim_subs

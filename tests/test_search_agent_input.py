@@ -9,7 +9,8 @@ the ``cmd_vel`` of that stamp. Checked on the topics:
 * malformed gradients, poses, coverage maps and source messages are dropped with a
   throttled warning and the node keeps answering;
 * a peer's coverage map stamped s is merged exactly at the tick s + COVERAGE_LAG_S,
-  and the copy is republished only when it changed, at most every COVERAGE_PERIOD_S.
+  and the copy is republished only when it changed, at most every COVERAGE_PERIOD_S;
+* a map published before the agent started reaches it (transient local).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ MAP = ["############",
        "#..........#",
        "############"]
 DT = 0.1
+LATCHED_CELL = (5, 1)  # (row, col) marked by a peer before the agent started
 
 
 class FakeWorld:
@@ -66,9 +68,12 @@ class FakeWorld:
         ros.create_subscription(OccupancyGrid, C.COVERAGE_MAP.name, self._on_map,
                                 qos(C.QosSpec(C.Reliability.RELIABLE,
                                               C.Durability.TRANSIENT_LOCAL, 100)))
-        msg = grid_to_msg(self.grid)
-        self.pub_map.publish(msg)
+        self.pub_map.publish(grid_to_msg(self.grid))
         self._grid_to_msg = grid_to_msg
+        # a peer's map from before the agent started: it must come through transient local
+        early = np.where(self.grid.grid, 100, -1).astype(np.int8)
+        early[LATCHED_CELL] = 0
+        self.coverage(0.0, early)
 
     def _on_map(self, msg: object) -> None:
         from msl_runtime.msgconv import msg_to_values
@@ -224,7 +229,7 @@ def test_peer_map_is_merged_exactly_at_the_lag_and_republished_when_changed(worl
     # published at the first tick, then when changed, at most every COVERAGE_PERIOD_S
     assert sorted(own) == [w.ns(1), w.ns(11), w.ns(21)], sorted(own)
     first, second, third = (own[w.ns(k)] for k in (1, 11, 21))
-    assert first[x_cell] == -1 and first[y_cell] == -1
+    assert first[x_cell] == -1 and first[y_cell] == -1 and first[LATCHED_CELL] == -1
     assert first[3, 3] == 0  # its own cell
-    assert second[x_cell] == 0 and second[y_cell] == -1
+    assert second[x_cell] == 0 and second[y_cell] == -1 and second[LATCHED_CELL] == 0
     assert third[x_cell] == 0 and third[y_cell] == 0
