@@ -12,6 +12,7 @@ ENTRY_POINTS: list[str] = [
     "msl-train = msl_agents.training.train:main",
     "scripted-driver = msl_agents.scripted_driver:main",
     "search-agent = msl_agents.search_agent.node:main",
+    "msl-benchmark = msl_agents.benchmark.cli:main",
 ]
 
 setup(

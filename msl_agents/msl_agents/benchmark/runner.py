@@ -41,8 +41,9 @@ from typing import Any
 
 import numpy as np
 
+from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
 from msl_agents.benchmark.detectors import make_detector
-from msl_agents.benchmark.lagged import Lagged, TeamCoverage, stamp_s
+from msl_agents.benchmark.lagged import TeamCoverage, stamp_s
 from msl_agents.search import registry
 from msl_agents.search.base import (
     Detection,
@@ -60,7 +61,6 @@ from msl_runtime import contract as C
 #: (``default_rng([seed, stream])``); the simulator uses ``default_rng(seed)``.
 STRATEGY_STREAM = 1
 DETECTOR_STREAM = 2
-LOCALIZATION_STREAM = 3
 
 
 @dataclass
@@ -100,14 +100,16 @@ class MissionBatch:
         seed: mission seed: the simulator Generator is ``default_rng(seed)``, the
             agents' ``default_rng([seed, stream])``.
         localization: ``perfect`` (pose = ground truth) or ``pf`` (particle filters).
-        detector: name for :func:`msl_agents.benchmark.detectors.make_detector`.
+        detector: name for :func:`msl_agents.benchmark.detectors.make_detector`, or a
+            callable returning a fresh :class:`SourceDetector` (one per group).
         max_ticks: stop after this many ticks (0: the scenario's max_time).
     """
 
     def __init__(self, scenario: Any, groups: list[tuple[str, int, dict]], seed: int,
-                 localization: str = "perfect", detector: str = "peak",
+                 localization: str = "perfect", detector: str | Any = DEFAULT_DETECTOR,
                  max_ticks: int = 0) -> None:
         from msl_sim.batch import BatchSim
+        from msl_sim.lockstep import StampedEvents
         from msl_sim.referee import Referee
         from msl_sim.world import World
 
@@ -132,14 +134,21 @@ class MissionBatch:
         self.groups = self._groups(groups, detector)
         self.cov = TeamCoverage(self.world.grid, self.W, self.n_search,
                                 C.COVERAGE_LAG_S, C.COVERAGE_PERIOD_S)
-        self.reports: Lagged[tuple[int, Detection]] = Lagged(C.REPORT_LAG_S)  # for the sim
-        self.mdp_inbox: Lagged[tuple[int, Detection]] = Lagged(C.REPORT_LAG_S)
-        self.seen_reports: Lagged[tuple[int, float, float]] = Lagged(C.REPORT_LAG_S)
-        self.decisions: Lagged[tuple[int, float, float]] = Lagged(C.CONFIRM_LAG_S)
-        self.seen_confirms: Lagged[tuple[int, float, float]] = Lagged(C.CONFIRM_LAG_S)
+        Q = StampedEvents
+        self.reports: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the simulator's
+        self.mdp_inbox: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the MDP agents'
+        self.seen_reports: Q[tuple[int, float, float]] = Q(C.REPORT_LAG_S)  # search agents'
+        self.decisions: Q[tuple[int, str, float, float]] = Q(C.CONFIRM_LAG_S)  # the sim's
+        self.seen_confirms: Q[tuple[int, float, float]] = Q(C.CONFIRM_LAG_S)  # search agents'
+
         self.known: list[list[tuple[float, float]]] = [[] for _ in range(self.W)]
         self.declared: list[list[tuple[float, float, float, str]]] = [[] for _ in range(self.W)]
         self.cores = [self._mdp_core() for _ in range(self.W)] if self.mdp else []
+        self._verifying = hasattr(MdpAgentCore, "receive_report")
+        self._new_reports: list[tuple[float, tuple[int, Detection]]] = []
+        self._ray_angles32 = np.asarray(self.world.ray_angles, np.float32).astype(np.float64)
+        self._ray_length32 = float(np.float32(self.world.ray_length))
+        self._noise32 = float(np.float32(scenario.sensors.noise_std))
         self.done = np.zeros(self.W, dtype=bool)
         self.path_len = np.zeros(self.W)
         self.loc = self._localization()
@@ -154,13 +163,13 @@ class MissionBatch:
         return SearchEnv(w.grid_map, limits, rays, 1, self.n_search,
                          tuple(range(self.n_search)), self.n_search)
 
-    def _groups(self, groups: list[tuple[str, int, dict]], detector: str) -> list[Group]:
+    def _groups(self, groups: list[tuple[str, int, dict]], detector: str | Any) -> list[Group]:
         out, w0 = [], 0
         for name, n, kw in groups:
             strat = registry.make(name, **(kw or {}))
             env = self.env._replace(n_worlds=n)
             strat.reset(env, np.random.default_rng([self.seed, STRATEGY_STREAM]))
-            det = make_detector(detector)
+            det = make_detector(detector) if isinstance(detector, str) else detector()
             det.reset(env, np.random.default_rng([self.seed, DETECTOR_STREAM]))
             out.append(Group(name, strat, np.arange(w0, w0 + n), det))
             w0 += n
@@ -179,22 +188,22 @@ class MissionBatch:
             return None
         from msl_agents.benchmark.localization import BatchLocalization
 
-        return BatchLocalization(self.scn, self.world, self.W, self.R,
-                                 np.random.default_rng([self.seed, LOCALIZATION_STREAM]))
+        return BatchLocalization(self.scn, self.world, self.W, self.R, self.seed)
 
     # ------------------------------------------------------------ one tick
     def _sense(self, t: float) -> tuple[Any, np.ndarray]:
+        """The tick's readings and pose estimates; sets ``self.fresh`` (W, R): robots that
+        got a pose for this stamp (always with perfect localization)."""
         grad = self.sim.sense_gradient()
         beac = self.sim.sense_beacons()
         if self.loc is None:
             pose = self.sim.pose.copy()
+            self.fresh = np.ones((self.W, self.R), dtype=bool)
         else:
-            pose = self.loc.update(t, self.sim.odom, beac)
-            for w in np.flatnonzero(~self.done):
-                for r, name in enumerate(self.names):
-                    self.referees[w].on_pose_estimate(name, (pose[w, r, 0], pose[w, r, 1]),
-                                                      (self.sim.pose[w, r, 0],
-                                                       self.sim.pose[w, r, 1]))
+            pose, self.fresh = self.loc.update(t, self.sim.odom, beac, ~self.done)
+            for w, r in zip(*np.nonzero(self.fresh), strict=True):
+                self.referees[w].on_pose_estimate(self.names[r], (pose[w, r, 0], pose[w, r, 1]),
+                                                  (self.sim.pose[w, r, 0], self.sim.pose[w, r, 1]))
         pose[..., 2] = _yaw_via_quaternion(pose[..., 2])
         return grad, pose
 
@@ -216,7 +225,7 @@ class MissionBatch:
         rays = grad.concentration[:, :S].astype(np.float32).astype(np.float64)
         center = grad.center[:, :S].astype(np.float32).astype(np.float64)
         p = pose[:, :S]
-        active = np.broadcast_to(~self.done[:, None], (self.W, S)).copy()
+        active = ~self.done[:, None] & self.fresh[:, :S]
         self.cov.merge_due(t)
         self._mark(p, grad.obstacle[:, :S], active)
         known = self._known_sources(t)
@@ -232,6 +241,7 @@ class MissionBatch:
                 d = det._replace(world=w)
                 self.reports.offer(t, (w, d))
                 self.mdp_inbox.offer(t, (w, d))
+                self._new_reports.append((t, (w, d)))
                 self.seen_reports.offer(t, (w, d.x, d.y))
                 self.declared[w].append((d.x, d.y, t, self.names[d.robot]))
         self.cov.publish_due(t)
@@ -249,43 +259,74 @@ class MissionBatch:
         valid[..., 1:] &= ~obstacle
         self.cov.mark(cr[..., 1] * w.cols + cr[..., 0], valid)
 
-    def _mdp_step(self, t: float, pose: np.ndarray, cmd: np.ndarray) -> None:
+    def _mdp_step(self, t: float, grad: Any, pose: np.ndarray, cmd: np.ndarray) -> None:
+        """Every world's MDP agent answers its pose stamped ``t`` (reports after their lag).
+
+        With the verifying core (``MdpAgentCore.receive_report``, its own gradient
+        reading and ``StepOutput.decisions``) the core applies REPORT_LAG_S itself and
+        every decision (confirmed / rejected / unreachable) is stamped ``t``; the
+        older core gets the reports once due and confirms on arrival.
+        """
         if not self.mdp:
             return
-        for stamp, (w, d) in self.mdp_inbox.due(t):
-            self.cores[w].offer_report(Target(d.x, d.y, report_robot=self.names[d.robot],
-                                              position_std=d.position_std,
-                                              concentration=d.concentration,
-                                              received_s=stamp))
         r = self.R - 1
-        for w in np.flatnonzero(~self.done):
+        lagging = not self._verifying  # the older core: the runner applies the lag
+        for stamp, (w, d) in (self.mdp_inbox.due(t) if lagging else self._new_reports):
+            target = Target(d.x, d.y, report_robot=self.names[d.robot],
+                            position_std=d.position_std, concentration=d.concentration,
+                            received_s=stamp)
+            if lagging:
+                self.cores[w].offer_report(target)
+            else:
+                self.cores[w].receive_report(target)
+        self._new_reports = []
+        for w in np.flatnonzero(~self.done & self.fresh[:, r]):
             x, y, yaw = (float(v) for v in pose[w, r])
-            out = self.cores[w].step(x, y, yaw, t)
+            if lagging:
+                out = self.cores[w].step(x, y, yaw, t)
+                closed = [("confirmed", out.confirmed.x, out.confirmed.y)] \
+                    if out.confirmed is not None else []
+            else:
+                out = self.cores[w].step(x, y, yaw, t, self._mdp_reading(grad, w, r))
+                closed = [(d.outcome.value, d.x, d.y) for d in out.decisions]
             cmd[w, r] = (out.v, out.w)
-            if out.confirmed is not None:
-                self.decisions.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
-                self.seen_confirms.offer(t, (int(w), out.confirmed.x, out.confirmed.y))
+            for kind, x, y in closed:
+                self.decisions.offer(t, (int(w), kind, x, y))
+                if kind == "confirmed":
+                    self.seen_confirms.offer(t, (int(w), x, y))
+
+    def _mdp_reading(self, grad: Any, w: int, r: int) -> Any:
+        """The MDP agent's own GradientReading (float32 fields) as the core's sample."""
+        from msl_planner.verify import GradientSample
+
+        return GradientSample(float(np.float32(grad.center[w, r])),
+                              grad.concentration[w, r].astype(np.float32).astype(np.float64),
+                              self._ray_angles32, self._ray_length32, self._noise32)
 
     def _advance(self, t: float, cmd: np.ndarray) -> None:
+        cmd[~self.fresh] = 0.0  # no pose, no answer: the simulator executes zero
         for stamp, (w, d) in self.reports.due(t):
             if not self.done[w]:
                 self.referees[w].on_report(self.names[d.robot], d.x, d.y, stamp)
-        for stamp, (w, x, y) in self.decisions.due(t):
-            if not self.done[w]:
+        for stamp, (w, kind, x, y) in self.decisions.due(t):
+            if self.done[w]:
+                continue
+            if kind == "confirmed":
                 idx = self.sim.confirm(w, np.array([x, y]))
                 self.referees[w].on_confirmation(C.MDP_AGENT, x, y, stamp, int(idx))
+            else:
+                self.referees[w].on_rejection(C.MDP_AGENT, x, y, stamp, kind == "unreachable")
         before = self.sim.pose[..., :2].copy()
         cmd[self.done] = 0.0
-        res = self.sim.step(cmd)
-        if self.loc is not None:
-            self.loc.predict(res)
+        self.sim.step(cmd)
         step = np.hypot(*(self.sim.pose[..., :2] - before).transpose(2, 0, 1))
         self.path_len += np.where(self.done, 0.0, step[:, : self.n_search].sum(axis=1))
         self.tick += 1
         t1 = stamp_s(self.tick, self.dt)
+        cells = self.world.cell_of(self.sim.pose[..., :2])  # (W, R, 2), once for all worlds
         for w in np.flatnonzero(~self.done):
             ref = self.referees[w]
-            ref.observe_tick(self.tick, t1, self.sim.pose[w])
+            ref.observe_tick(self.tick, t1, self.sim.pose[w], cells[w])
             if ref.check_termination() is None and self.max_ticks and self.tick >= self.max_ticks:
                 from msl_sim.referee import Termination
 
@@ -301,7 +342,7 @@ class MissionBatch:
             t = stamp_s(self.tick, self.dt)
             grad, pose = self._sense(t)
             cmd = self._search_step(t, grad, pose)
-            self._mdp_step(t, pose, cmd)
+            self._mdp_step(t, grad, pose, cmd)
             self._advance(t, cmd)
             if progress is not None:
                 progress(self.tick)
@@ -325,7 +366,7 @@ class MissionBatch:
 
 
 def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "perfect",
-                detector: str = "peak", max_ticks: int = 0,
+                detector: str = DEFAULT_DETECTOR, max_ticks: int = 0,
                 strategy_kwargs: dict | None = None) -> dict[str, Any]:
     """One mission exactly as the ROS graph runs it (W = 1); its report dict.
 
