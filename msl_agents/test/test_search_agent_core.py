@@ -7,7 +7,9 @@ The test plays the ROS graph without DDS: per tick it senses on
 gives every robot its own :class:`SearchAgentCore` (one ``search-agent`` process per
 robot), delivers each robot's published coverage maps and reports to every other
 robot as messages stamped with the tick, and executes the commands. The declared
-reports and the path length must equal the runner's.
+reports and the path length must equal the runner's (up to rounding: numpy's fast
+paths differ in the last bits between a batch of robots and one robot). The readings
+carry the runner's ray geometry; a real GradientReading carries it as float32.
 """
 
 from __future__ import annotations
@@ -41,9 +43,23 @@ def _scenario(n_search: int = 3):
                                        starts=None))
 
 
-def _graph(scn, strategy: str, ticks: int, seed: int = SEED, team: bool = False):
+def _random_policy(seed: int = 2):
+    """An ENN with random weights on the ``frontier`` inputs: it reads the coverage copy
+    along its rays, so its path depends on when peers' maps are merged."""
+    from msl_agents.enn.inputs import get_spec
+    from msl_agents.enn.net import Arch
+    from msl_agents.enn.policy import Policy
+
+    spec = get_spec("frontier")
+    arch = Arch(spec.n_inputs)
+    return Policy(arch, spec, np.random.default_rng(seed).uniform(-1, 1, arch.n_params))
+
+
+def _graph(scn, strategy: str, ticks: int, rays, seed: int = SEED, team: bool = False,
+           kwargs: dict | None = None):
     """The mission as search-agent cores play it (no MDP agent): one core per robot, or
-    one core for the whole team (``team``, a team-coupled process)."""
+    one core for the whole team (``team``, a team-coupled process). ``rays`` is the ray
+    geometry the readings carry (the runner's, so both start from the same numbers)."""
     from msl_sim.batch import BatchSim
     from msl_sim.world import World
 
@@ -70,13 +86,14 @@ def _graph(scn, strategy: str, ticks: int, seed: int = SEED, team: bool = False)
                 yaw = quaternion_to_yaw(yaw_to_quaternion(float(yaw)))
                 rds.append(Reading(grad.concentration[0, r].astype(np.float32).astype(float),
                                    grad.obstacle[0, r], float(np.float32(grad.center[0, r])),
-                                   np.asarray(world.ray_angles, dtype=float),
-                                   float(world.ray_length), float(scn.sensors.noise_std)))
+                                   np.asarray(rays.angles, dtype=float), float(rays.length),
+                                   float(rays.noise_std)))
                 poses.append(np.array([x, y, yaw]))
             if cores[g] is None:
                 cores[g] = SearchAgentCore(
-                    world.grid_map, registry.make(strategy), make_detector(cfg), lim, rds[0],
-                    robots, n, np.random.default_rng([seed, STRATEGY_STREAM]),
+                    world.grid_map, registry.make(strategy, **(kwargs or {})),
+                    make_detector(cfg), lim, rds[0], robots, n,
+                    np.random.default_rng([seed, STRATEGY_STREAM]),
                     np.random.default_rng([seed, DETECTOR_STREAM]))
             res = cores[g].step(t, rds, poses)
             cmd[0, list(robots)] = res.cmd
@@ -100,13 +117,22 @@ SLOW = pytest.mark.slow
 
 
 @pytest.mark.parametrize("strategy, team", [
-    ("brw", False), ("pso", True), pytest.param("lawnmower", False, marks=SLOW),
+    ("enn", False), ("pso", True), pytest.param("enn", True, marks=SLOW),
+    pytest.param("brw", False, marks=SLOW), pytest.param("lawnmower", False, marks=SLOW),
     pytest.param("frontier", False, marks=SLOW), pytest.param("brw", True, marks=SLOW)])
 def test_search_agent_cores_reproduce_the_headless_runner(strategy, team):
     scn = _scenario()
-    batch = MissionBatch(scn, [(strategy, 1, {})], SEED, detector="peak", max_ticks=300)
+    kwargs = {"policy": _random_policy()} if strategy == "enn" else {}
+    batch = MissionBatch(scn, [(strategy, 1, kwargs)], SEED, detector="peak", max_ticks=300)
     rep = batch.run()[0]
-    declared, path = _graph(scn, strategy, rep["ticks"], team=team)
+    declared, path = _graph(scn, strategy, rep["ticks"], batch.env.rays, team=team,
+                            kwargs=kwargs)
     assert rep["ticks"] > 50
-    assert path == pytest.approx(rep["path_length_m"], rel=1e-12, abs=1e-9)
-    assert [(d["x"], d["y"], d["t"], d["robot"]) for d in rep["declared"]] == declared
+    # Equal up to rounding (numpy's fast paths differ in the last bits between a batch of
+    # robots and one robot); a lag, marking or known-source mistake changes the reports
+    # and the path by far more than this.
+    assert path == pytest.approx(rep["path_length_m"], rel=1e-6)
+    runner = [(d["t"], d["robot"]) for d in rep["declared"]]
+    assert runner == [(t, r) for _, _, t, r in declared]
+    assert np.allclose([(d["x"], d["y"]) for d in rep["declared"]],
+                       [(x, y) for x, y, _, _ in declared], atol=1e-6, rtol=0.0)
