@@ -4,7 +4,8 @@
 # ("/**" matches the node in any namespace.) Lengths m, speeds m/s, angles rad, times s.
 # strategy: enn | lawnmower | random_walk | brw | gradient | pso | gso | frontier
 # (pso and gso are team-coupled: one process, robots:=[agent_0, ...]).
-# detector: peakfit (detector_* thresholds) | peak (peak_* thresholds).
+# detector: peakfit (detector_* thresholds = msl_agents.search.detector.DetectorConfig)
+#   | peak (peak_* thresholds).
 /**:
   ros__parameters:
     robots:
@@ -22,6 +23,9 @@
     sensor_qos: best_effort
     max_pending: 64
     detector: peakfit
+    peak_threshold: 0.4
+    peak_drop: 0.1
+    peak_separation: 2.0
     detector_history: 15
     detector_min_peak: 0.05
     detector_min_snr: 8.0
@@ -38,7 +42,5 @@
     detector_agree_radius: 0.4
     detector_exclusion_radius: 2.0
     detector_max_reports: 32
+    detector_fit_every: 2
     detector_near_top: 0.92
-    peak_threshold: 0.4
-    peak_drop: 0.1
-    peak_separation: 2.0

@@ -63,6 +63,7 @@ def test_every_contract_strategy_is_accepted_and_registered():
     ({"detector": "magic"}, "detector"),
     ({"detector_history": 2}, "detector_history"),
     ({"detector_min_peak": -1.0}, "detector_min_peak"),
+    ({"detector_confirm_ticks": 0}, "detector_confirm_ticks"),
     ({"thrust1": "fast"}, "thrust1"),
     ({"speed": 1.0}, "speed"),
 ])

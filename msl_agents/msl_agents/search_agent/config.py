@@ -19,9 +19,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import typing
 from dataclasses import dataclass
 
-from msl_agents.search.base import RobotLimits, SourceDetector
+from msl_agents.search import registry
+from msl_agents.search.base import RobotLimits, SearchStrategy, SourceDetector
 from msl_agents.search.detector import DetectorConfig, PeakFitDetector
 from msl_runtime import contract as C
 from msl_runtime.errors import ParameterError
@@ -36,6 +38,7 @@ __all__ = [
     "SearchAgentConfig",
     "detector_config",
     "make_detector",
+    "make_strategy",
     "team_indices",
 ]
 
@@ -57,10 +60,13 @@ _AGENT_RE = re.compile(r"^agent_(\d+)$")
 
 
 @dataclass(frozen=True)
-class SearchAgentConfig:
+class _AgentParams:
     """Parameters of the search-agent node (defaults mirrored in config/search_agent.yaml).
 
-    Lengths in m, speeds in m/s, angles in rad, times in s of sim time.
+    Lengths in m, speeds in m/s, angles in rad, times in s of sim time. Every threshold
+    of :class:`~msl_agents.search.detector.DetectorConfig` is also a parameter,
+    ``detector_<name>`` with DetectorConfig's default (added below, so the two never
+    drift apart).
     """
 
     robots: tuple[str, ...] = ("",)  # "" = the node's own namespace (relative topics)
@@ -77,24 +83,6 @@ class SearchAgentConfig:
     sensor_qos: str = "best_effort"  # gradient and pose subscriptions: best_effort | reliable
     max_pending: int = 64  # ticks held at most while their gradient or pose is missing
     detector: str = "peakfit"  # peakfit | peak
-    # PeakFitDetector thresholds (msl_agents.search.detector.DetectorConfig)
-    detector_history: int = _DET.history
-    detector_min_peak: float = _DET.min_peak
-    detector_min_snr: float = _DET.min_snr
-    detector_min_curvature: float = _DET.min_curvature
-    detector_max_offset: float = _DET.max_offset
-    detector_max_gap: float = _DET.max_gap
-    detector_max_overshoot: float = _DET.max_overshoot
-    detector_curvature_t: float = _DET.curvature_t
-    detector_wall_clearance: float = _DET.wall_clearance
-    detector_max_position_se: float = _DET.max_position_se
-    detector_max_residual: float = _DET.max_residual
-    detector_min_samples: int = _DET.min_samples
-    detector_confirm_ticks: int = _DET.confirm_ticks
-    detector_agree_radius: float = _DET.agree_radius
-    detector_exclusion_radius: float = _DET.exclusion_radius
-    detector_max_reports: int = _DET.max_reports
-    detector_near_top: float = _DET.near_top
     # the baseline peak detector (detector: peak)
     peak_threshold: float = 0.4  # concentration a peak must exceed
     peak_drop: float = 0.1  # fall below the running maximum that ends a peak
@@ -151,6 +139,19 @@ class SearchAgentConfig:
                            self.turn_step / self.dt, self.dt, self.radius)
 
 
+def _detector_fields() -> list[tuple[str, type, dataclasses.Field]]:
+    hints = typing.get_type_hints(DetectorConfig)
+    return [(f"detector_{f.name}", hints[f.name], dataclasses.field(default=getattr(_DET, f.name)))
+            for f in dataclasses.fields(DetectorConfig)]
+
+
+#: The node's parameters: :class:`_AgentParams` plus ``detector_<name>`` for every
+#: DetectorConfig field (same type and default).
+SearchAgentConfig = dataclasses.make_dataclass(
+    "SearchAgentConfig", _detector_fields(), bases=(_AgentParams,), frozen=True,
+    namespace={"__doc__": _AgentParams.__doc__, "__module__": __name__})
+
+
 def detector_config(cfg: SearchAgentConfig) -> DetectorConfig:
     """The :class:`DetectorConfig` of the ``detector_*`` parameters.
 
@@ -165,6 +166,8 @@ def detector_config(cfg: SearchAgentConfig) -> DetectorConfig:
     for k, v in kw.items():
         if isinstance(v, float) and not v >= 0:
             raise ParameterError(f"detector_{k}", f"must be >= 0, got {v!r}")
+        if isinstance(v, int) and v < 1:
+            raise ParameterError(f"detector_{k}", f"must be >= 1, got {v!r}")
     try:
         return DetectorConfig(**kw)
     except ValueError as exc:
@@ -179,6 +182,25 @@ def make_detector(cfg: SearchAgentConfig) -> SourceDetector:
 
         return PeakSourceDetector(cfg.peak_threshold, cfg.peak_drop, cfg.peak_separation)
     return PeakFitDetector(detector_config(cfg))
+
+
+def make_strategy(cfg: SearchAgentConfig) -> SearchStrategy:
+    """The strategy instance (not reset yet); for ``enn`` its policy file is loaded and
+    validated here, so a node with a bad policy fails at start-up.
+
+    Raises:
+        ParameterError / PolicyError (ConfigErrors, exit code 2): unknown strategy,
+            unusable policy file.
+    """
+    if cfg.strategy == "enn":
+        from msl_agents.enn.policy import load_policy
+        from msl_agents.search.enn import EnnStrategy
+
+        return EnnStrategy(load_policy(cfg.policy or None))
+    try:
+        return registry.make(cfg.strategy)
+    except (KeyError, ImportError) as exc:
+        raise ParameterError("strategy", str(exc)) from None
 
 
 def team_indices(cfg: SearchAgentConfig, namespace: str) -> tuple[tuple[int, ...], int]:

@@ -25,7 +25,6 @@ team-coupled: ``search-agent --ros-args -p strategy:=pso -p robots:=[agent_0,age
 
 from __future__ import annotations
 
-import math
 import sys
 
 import numpy as np
@@ -33,17 +32,15 @@ from geometry_msgs.msg import PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid
 from rclpy.node import Node
 
-from msl_agents.search import registry
-from msl_agents.search.base import SearchStrategy
 from msl_agents.search_agent import config as K
+from msl_agents.search_agent import messages as M
 from msl_agents.search_agent.core import Reading, SearchAgentCore, StepResult
 from msl_agents.search_agent.ticks import Tick, TickPairer
 from msl_interfaces.msg import GradientReading, SourceReport
 from msl_runtime import contract as C
 from msl_runtime import params as P
-from msl_runtime.errors import ParameterError
 from msl_runtime.grid import GridMap
-from msl_runtime.msgconv import grid_from_msg, grid_to_msg, msg_to_values, pose_xyyaw
+from msl_runtime.msgconv import grid_from_msg, grid_to_msg
 from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
 from msl_runtime.ros_common import to_time_msg as _time
 
@@ -53,43 +50,6 @@ from msl_runtime.ros_common import to_time_msg as _time
 COVERAGE_PUB = C.QosSpec(C.Reliability.RELIABLE, C.Durability.TRANSIENT_LOCAL, 10)
 #: /coverage_map subscription: a burst of latched maps from every peer at start-up.
 COVERAGE_SUB = C.QosSpec(C.Reliability.RELIABLE, C.Durability.TRANSIENT_LOCAL, 100)
-
-
-def make_strategy(cfg: K.SearchAgentConfig) -> SearchStrategy:
-    """The strategy instance (for ``enn`` with its policy file loaded and validated).
-
-    Raises:
-        ParameterError / PolicyError: unknown strategy, unusable policy file.
-    """
-    if cfg.strategy == "enn":
-        from msl_agents.enn.policy import load_policy
-        from msl_agents.search.enn import EnnStrategy
-
-        return EnnStrategy(load_policy(cfg.policy or None))
-    try:
-        return registry.make(cfg.strategy)
-    except (KeyError, ImportError) as exc:
-        raise ParameterError("strategy", str(exc)) from None
-
-
-def reading_from_msg(msg: GradientReading) -> Reading:
-    """A :class:`Reading` of a message; raises ValueError when it is malformed."""
-    rays = np.asarray(msg.concentration, dtype=float)
-    obst = np.asarray(msg.obstacle, dtype=bool)
-    ang = np.asarray(msg.ray_angles, dtype=float)
-    if not (len(rays) == len(obst) == len(ang)) or len(ang) == 0:
-        raise ValueError(f"{len(ang)} ray angles, {len(rays)} concentrations, "
-                         f"{len(obst)} obstacle flags")
-    if np.any(np.isinf(rays)) or not np.all(np.isfinite(ang)):
-        raise ValueError("infinite concentration or non-finite ray angle")
-    if not (math.isfinite(msg.ray_length) and msg.ray_length > 0):
-        raise ValueError(f"ray_length {msg.ray_length}")
-    if not (math.isfinite(msg.noise_std) and msg.noise_std >= 0):
-        raise ValueError(f"noise_std {msg.noise_std}")
-    if math.isinf(msg.center_concentration):
-        raise ValueError("infinite centre concentration")
-    return Reading(rays, obst, float(msg.center_concentration), ang, float(msg.ray_length),
-                   float(msg.noise_std))
 
 
 class SearchAgentNode(Node):
@@ -102,7 +62,7 @@ class SearchAgentNode(Node):
         ns = self.get_namespace()
         self.team_index, self.team_size = K.team_indices(self.cfg, ns)
         self.names = [r or ns.strip("/").split("/")[-1] for r in self.cfg.robots]
-        self.strategy = make_strategy(self.cfg)  # fail fast on a bad policy (exit 2)
+        self.strategy = K.make_strategy(self.cfg)  # fail fast on a bad policy (exit 2)
         self.detector = K.make_detector(self.cfg)
         self.throttle = Throttle(2.0)
         self.pairer: TickPairer[Reading, np.ndarray] = TickPairer(len(self.names),
@@ -166,7 +126,7 @@ class SearchAgentNode(Node):
 
     def _on_gradient(self, i: int, msg: GradientReading) -> None:
         try:
-            rd = reading_from_msg(msg)
+            rd = M.reading_from_msg(msg)
             if self.core is not None:
                 self.core.check_reading(rd)
         except ValueError as exc:
@@ -175,13 +135,12 @@ class SearchAgentNode(Node):
         self._released(self.pairer.add_gradient(i, self._stamp(msg), rd))
 
     def _on_pose(self, i: int, msg: PoseWithCovarianceStamped) -> None:
-        x, y, yaw = pose_xyyaw(msg.pose.pose)
-        if not all(math.isfinite(v) for v in (x, y, yaw)) or msg.header.frame_id not in (
-                C.MAP_FRAME, ""):
-            self._warn(f"pose{i}", f"dropping malformed pose of {self.names[i]} "
-                       f"(frame {msg.header.frame_id!r}, x {x}, y {y}, yaw {yaw})")
+        try:
+            pose = M.pose_from_msg(msg)
+        except ValueError as exc:
+            self._warn(f"pose{i}", f"dropping malformed pose of {self.names[i]}: {exc}")
             return
-        self._released(self.pairer.add_pose(i, self._stamp(msg), np.array([x, y, yaw])))
+        self._released(self.pairer.add_pose(i, self._stamp(msg), pose))
 
     def _stamp(self, msg: object) -> int:
         ns = stamp_ns(msg.header.stamp)
@@ -193,18 +152,9 @@ class SearchAgentNode(Node):
             self.early.append(("coverage", msg))
             del self.early[:-4 * self.cfg.max_pending]
             return
-        g = self.grid
         try:
-            o = msg.info.origin.position
-            if (msg.info.width, msg.info.height) != (g.cols, g.rows) or not all(
-                    math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-9) for a, b in (
-                        (msg.info.resolution, g.resolution), (o.x, g.origin[0]),
-                        (o.y, g.origin[1]))) or msg.header.frame_id != C.MAP_FRAME:
-                raise ValueError(f"{msg.info.width}x{msg.info.height} cells of "
-                                 f"{msg.info.resolution} m in frame {msg.header.frame_id!r} "
-                                 f"do not match /map")
-            on_time = self.core.receive_coverage(msg_to_values(msg),
-                                                 from_time_msg(msg.header.stamp))
+            values, stamp = M.coverage_from_msg(msg, self.grid)
+            on_time = self.core.receive_coverage(values, stamp)
         except ValueError as exc:
             self._warn("coverage", f"dropping malformed /coverage_map: {exc}")
             return
@@ -214,11 +164,10 @@ class SearchAgentNode(Node):
 
     def _on_source(self, msg: SourceReport, confirmed: bool) -> None:
         want = SourceReport.STATUS_CONFIRMED if confirmed else SourceReport.STATUS_REPORTED
-        x, y = msg.position.x, msg.position.y
-        if msg.status != want or not (math.isfinite(x) and math.isfinite(y)) or \
-                msg.header.frame_id != C.MAP_FRAME:
-            self._warn(f"source{confirmed}", f"dropping malformed source message (status "
-                       f"{msg.status}, frame {msg.header.frame_id!r}, ({x}, {y}))")
+        try:
+            stamp, x, y = M.source_from_msg(msg, want)
+        except ValueError as exc:
+            self._warn(f"source{confirmed}", f"dropping malformed source message: {exc}")
             return
         if not confirmed and msg.robot in self.names:
             return  # our own report: the core added it when it was made
@@ -227,7 +176,7 @@ class SearchAgentNode(Node):
             del self.early[:-4 * self.cfg.max_pending]
             return
         add = self.core.receive_confirmation if confirmed else self.core.receive_report
-        add(from_time_msg(msg.header.stamp), x, y)
+        add(stamp, x, y)
 
     # ------------------------------------------------------------ ticks
     def _released(self, ticks: list[Tick]) -> None:
@@ -280,29 +229,16 @@ class SearchAgentNode(Node):
             msg.header.stamp = stamp
             self.pub_cov.publish(msg)
         for d in res.detections:
-            rep = SourceReport()
-            rep.header.stamp = stamp
-            rep.header.frame_id = C.MAP_FRAME
-            rep.status = SourceReport.STATUS_REPORTED
-            rep.robot = self.names[d.robot]
-            rep.id = self.report_ids[d.robot]
+            robot = self.names[d.robot]
+            self.pub_rep.publish(M.report_msg(stamp, d, robot, self.report_ids[d.robot]))
             self.report_ids[d.robot] += 1
-            rep.position.x, rep.position.y = float(d.x), float(d.y)
-            rep.position_std = float(d.position_std)
-            rep.concentration = float(d.concentration)
-            self.pub_rep.publish(rep)
-            self.get_logger().info(f"{rep.robot} reports a source at ({d.x:.2f}, {d.y:.2f}) "
+            self.get_logger().info(f"{robot} reports a source at ({d.x:.2f}, {d.y:.2f}) "
                                    f"± {d.position_std:.2f} m, concentration "
                                    f"{d.concentration:.3f}")
         for r, robot in enumerate(self.cfg.robots):
-            if not tick.complete[r]:
-                continue
-            out = TwistStamped()
-            out.header.stamp = stamp
-            out.header.frame_id = C.base_frame(robot or self.names[r])
-            out.twist.linear.x = float(res.cmd[r, 0])
-            out.twist.angular.z = float(res.cmd[r, 1])
-            self.pub_cmd[r].publish(out)
+            if tick.complete[r]:
+                self.pub_cmd[r].publish(M.cmd_msg(stamp, C.base_frame(robot or self.names[r]),
+                                                  res.cmd[r, 0], res.cmd[r, 1]))
 
 
 def main(args: list[str] | None = None) -> int:
