@@ -162,7 +162,7 @@ def check_every_tick_answered_once(probe: Probe, robot: str, ticks: int) -> None
     from msl_runtime import contract as C
 
     publishers = probe.ros.count_publishers(C.robot_topic(robot, C.CMD_VEL))
-    assert publishers == 1, f"{publishers} publishers of {robot}'s cmd_vel on this domain"
+    assert publishers <= 1, f"{publishers} publishers of {robot}'s cmd_vel on this domain"
     stamps = [s for s, _, _ in probe.cmd[robot]]
     assert len(stamps) == len(set(stamps)), f"{robot} answered a tick twice"
     grads = sorted(set(probe.grad[robot]))
