@@ -184,7 +184,7 @@ def test_each_tick_is_answered_once_and_malformed_input_is_dropped(world_and_age
     bad[2, 2] = 55
     w.coverage(0.1, bad)
     w.report(math.nan, 1.0)
-    w.report(3.0, 3.0, status=1)  # a confirmation on the reports topic
+    w.report(3.0, 3.0, status=2)  # a rejection on the reports topic
     w.report(3.0, 3.0, frame="odom")
     w.gradient(3)
     w.pose(3)

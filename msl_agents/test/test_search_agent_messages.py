@@ -84,8 +84,13 @@ def test_source_messages_need_their_status_a_finite_position_and_the_map_frame()
     assert (r.status, r.robot, r.id, r.header.frame_id) == (SourceReport.STATUS_REPORTED,
                                                             "agent_1", 7, "map")
     assert M.source_from_msg(r, SourceReport.STATUS_REPORTED) == (1.5, 3.0, 4.0)
+    r.status = SourceReport.STATUS_REJECTED
     with pytest.raises(ValueError, match="status"):
         M.source_from_msg(r, SourceReport.STATUS_CONFIRMED)
+    with pytest.raises(ValueError, match="status"):
+        M.source_from_msg(r, SourceReport.STATUS_REPORTED)
+    r.status = SourceReport.STATUS_REPORTED  # a confirmation without status (older publishers)
+    assert M.source_from_msg(r, SourceReport.STATUS_CONFIRMED) == (1.5, 3.0, 4.0)
     r.position.x = math.nan
     with pytest.raises(ValueError, match="non-finite"):
         M.source_from_msg(r, SourceReport.STATUS_REPORTED)

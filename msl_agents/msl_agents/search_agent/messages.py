@@ -78,9 +78,14 @@ def coverage_from_msg(msg: OccupancyGrid, grid: GridMap) -> tuple[np.ndarray, fl
 
 
 def source_from_msg(msg: SourceReport, status: int) -> tuple[float, float, float]:
-    """(stamp s, x, y m) of a report / confirmation with the expected ``status``."""
+    """(stamp s, x, y m) of a report / confirmation with the expected ``status``.
+
+    A confirmation with status 0 (REPORTED, the field's default) is accepted: publishers
+    that predate the status field confirm that way on /sources/confirmed.
+    """
     x, y = msg.position.x, msg.position.y
-    if msg.status != status:
+    legacy = status == SourceReport.STATUS_CONFIRMED and msg.status == SourceReport.STATUS_REPORTED
+    if msg.status != status and not legacy:
         raise ValueError(f"status {msg.status}, expected {status}")
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ValueError(f"non-finite position ({x}, {y})")
