@@ -98,6 +98,7 @@ class SearchAgentCore:
         self.last_pose = np.full((self.n, 3), np.nan)
         self.last_t = -np.inf
         self.late_maps = 0  # peer maps that arrived after the tick they were due at
+        self.late_events = 0  # reports / confirmations that arrived after their due tick
 
     # ------------------------------------------------------------ inputs between ticks
     def check_reading(self, reading: Reading) -> None:
@@ -119,13 +120,24 @@ class SearchAgentCore:
         self.late_maps += int(late)
         return not late
 
-    def receive_report(self, stamp: float, x: float, y: float) -> None:
-        """A report seen on /sources/reported (a peer's; own ones are added by :meth:`step`)."""
-        self.seen_reports.offer(stamp, (x, y))
+    def receive_report(self, stamp: float, x: float, y: float) -> bool:
+        """A report seen on /sources/reported (a peer's; own ones are added by :meth:`step`).
 
-    def receive_confirmation(self, stamp: float, x: float, y: float) -> None:
-        """A confirmation seen on /sources/confirmed."""
+        Returns False when it came after the tick it was due at (``stamp + REPORT_LAG_S``):
+        it then counts from the next tick and the run is not reproducible.
+        """
+        self.seen_reports.offer(stamp, (x, y))
+        return self._on_time(stamp + C.REPORT_LAG_S)
+
+    def receive_confirmation(self, stamp: float, x: float, y: float) -> bool:
+        """A confirmation seen on /sources/confirmed; False when late (see receive_report)."""
         self.seen_confirms.offer(stamp, (x, y))
+        return self._on_time(stamp + C.CONFIRM_LAG_S)
+
+    def _on_time(self, due: float) -> bool:
+        late = due < self.last_t - _EPS
+        self.late_events += int(late)
+        return not late
 
     # ------------------------------------------------------------ one tick
     def _known_sources(self, t: float) -> np.ndarray:

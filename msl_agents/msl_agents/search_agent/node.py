@@ -176,7 +176,9 @@ class SearchAgentNode(Node):
             del self.early[:-4 * self.cfg.max_pending]
             return
         add = self.core.receive_confirmation if confirmed else self.core.receive_report
-        add(stamp, x, y)
+        if not add(stamp, x, y):
+            self._warn("source_late", f"a source message stamped {stamp:.3f} s arrived after "
+                       f"its lag ({self.core.late_events} so far): this run is not reproducible")
 
     # ------------------------------------------------------------ ticks
     def _released(self, ticks: list[Tick]) -> None:
@@ -212,6 +214,7 @@ class SearchAgentNode(Node):
             del self.stamps[s]
         if self.core is None:
             self._make_core(next(g for g in tick.gradients if g is not None))
+            self.get_logger().info(f"first tick handled: t = {from_time_msg(stamp):.3f} s")
         grads = [g if c else None for g, c in zip(tick.gradients, tick.complete, strict=True)]
         try:
             for g in grads:
