@@ -8,8 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>msl_interfaces</exec_depend>
-  <!-- offline tools only (msl_agents.benchmark, training): the world model, the MDP agent
-       core and the localization filters -->
+  <!-- offline tools only (msl-benchmark, msl-train, validation): the world model, the MDP agent core, the filters -->
   <exec_depend>msl_sim</exec_depend>
   <exec_depend>msl_planner</exec_depend>
   <exec_depend>msl_localization</exec_depend>
