@@ -13,6 +13,8 @@ ENTRY_POINTS: list[str] = [
     "scripted-driver = msl_agents.scripted_driver:main",
     "search-agent = msl_agents.search_agent.node:main",
     "msl-benchmark = msl_agents.benchmark.cli:main",
+    # the node container lives in msl_runtime (msl_interfaces builds no entry points)
+    "msl-container = msl_runtime.container:main",
 ]
 
 setup(
