@@ -1,7 +1,7 @@
 """Topic-level tests of the search-agent node with the real simulator (lockstep).
 
-* every tick is answered exactly once, stamped with its reading, the robots drive,
-  and the same seed gives the same commands (two runs);
+* every tick is decided once (a re-sent first tick gets the same command), stamped
+  with its reading, the robots drive, and the same seed gives the same commands;
 * a source is reported on /sources/reported (frame map, status REPORTED, the
   reading's stamp) and the referee scores it;
 * bad parameters and policy files exit with code 2 naming the field.
@@ -158,19 +158,21 @@ def run_mission(launch, ros, tmp_path: Path, name: str, agents: list[list[str]],
 
 
 def check_every_tick_answered_once(probe: Probe, robot: str, ticks: int) -> None:
-    """Commands carry reading stamps, none twice, none missing after the first."""
+    """Commands carry reading stamps, one decision each, none missing after the first."""
     from msl_runtime import contract as C
 
     publishers = probe.ros.count_publishers(C.robot_topic(robot, C.CMD_VEL))
     assert publishers <= 1, f"{publishers} publishers of {robot}'s cmd_vel on this domain"
-    stamps = [s for s, _, _ in probe.cmd[robot]]
-    assert len(stamps) == len(set(stamps)), f"{robot} answered a tick twice"
+    first_cmd: dict[int, tuple[float, float]] = {}
+    for s, v, w in probe.cmd[robot]:  # a repeat (first-tick handshake) is the same command
+        assert first_cmd.setdefault(s, (v, w)) == (v, w), f"{robot} answered a tick twice"
+    stamps = sorted(first_cmd)
     grads = sorted(set(probe.grad[robot]))
     assert set(stamps) <= set(grads), f"{robot} answered stamps it never read"
     assert len(grads) == ticks  # the probe saw every tick
     first = min(stamps)
     assert first <= grads[2], f"{robot} started late"  # tick 0 may precede its match
-    assert sorted(stamps) == [g for g in grads if g >= first], f"{robot} skipped ticks"
+    assert stamps == [g for g in grads if g >= first], f"{robot} skipped ticks"
 
 
 def test_agents_answer_every_tick_with_its_stamp_drive_and_repeat_with_the_seed(
@@ -188,7 +190,7 @@ def test_agents_answer_every_tick_with_its_stamp_drive_and_repeat_with_the_seed(
             check_every_tick_answered_once(probe, r, 150)
         xy = np.array(probe.truth["agent_0"])
         assert np.hypot(*np.diff(xy, axis=0).T).sum() > 2.0, "the brw robot did not drive"
-        runs.append({r: sorted(probe.cmd[r]) for r in robots})
+        runs.append({r: sorted(set(probe.cmd[r])) for r in robots})
     for r in robots:  # same seed, same commands (ENN: also the merged coverage copies)
         assert runs[0][r] == runs[1][r], f"{r}'s commands differ between two runs"
 

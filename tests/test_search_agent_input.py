@@ -4,8 +4,8 @@ The test plays the simulator and the localization node: it publishes ``/map``, t
 per tick a gradient reading and a pose estimate with the same stamp, and waits for
 the ``cmd_vel`` of that stamp. Checked on the topics:
 
-* gradient first or pose first, each tick is answered once; a repeated tick is not
-  answered again;
+* gradient first or pose first, each tick is decided once; an older tick is not
+  answered again, a re-sent reading of the last tick gets the same command again;
 * malformed gradients, poses, coverage maps and source messages are dropped with a
   throttled warning and the node keeps answering;
 * a peer's coverage map stamped s is merged exactly at the tick s + COVERAGE_LAG_S,
@@ -45,7 +45,7 @@ class FakeWorld:
         from msl_runtime import contract as C
         from msl_runtime.grid import GridMap
         from msl_runtime.msgconv import grid_to_msg
-        from msl_runtime.ros_common import qos, stamp_ns
+        from msl_runtime.ros_common import qos
 
         self.ros = ros
         obstacles = np.array([[c == "#" for c in row] for row in reversed(MAP)])
@@ -60,10 +60,11 @@ class FakeWorld:
         self.pub_pose = ros.create_publisher(PoseWithCovarianceStamped, "/agent_0/pose",
                                              qos(C.POSE.qos))
         self.cmds: list[int] = []
+        self.values: list[tuple[int, float, float]] = []
         self.maps: dict[int, np.ndarray] = {}
         self.sent_maps: set[int] = set()  # stamps of the maps the test published
         ros.create_subscription(TwistStamped, "/agent_0/cmd_vel",
-                                lambda m: self.cmds.append(stamp_ns(m.header.stamp)),
+                                self._on_cmd,
                                 qos(C.SENSOR_SUB_RELIABLE))
         ros.create_subscription(OccupancyGrid, C.COVERAGE_MAP.name, self._on_map,
                                 qos(C.QosSpec(C.Reliability.RELIABLE,
@@ -74,6 +75,12 @@ class FakeWorld:
         early = np.where(self.grid.grid, 100, -1).astype(np.int8)
         early[LATCHED_CELL] = 0
         self.coverage(0.0, early)
+
+    def _on_cmd(self, msg: object) -> None:
+        from msl_runtime.ros_common import stamp_ns
+
+        self.cmds.append(stamp_ns(msg.header.stamp))
+        self.values.append((self.cmds[-1], msg.twist.linear.x, msg.twist.angular.z))
 
     def _on_map(self, msg: object) -> None:
         from msl_runtime.msgconv import msg_to_values
@@ -189,7 +196,8 @@ def test_each_tick_is_answered_once_and_malformed_input_is_dropped(world_and_age
     w.gradient(3)
     w.pose(3)
     assert w.wait_cmd(3), agent.output()
-    # a repeated tick is not answered again; the next one is
+    # an older tick is not answered again; a re-sent reading of the last answered tick
+    # (the simulator's first-tick handshake) gets the same command again; then tick 4
     w.gradient(2)
     w.pose(2)
     w.gradient(3)
@@ -198,7 +206,8 @@ def test_each_tick_is_answered_once_and_malformed_input_is_dropped(world_and_age
     w.pose(4)
     assert w.wait_cmd(4), agent.output()
     spin_until(w.ros, lambda: False, timeout=0.5)
-    assert w.cmds == [w.ns(k) for k in (1, 2, 3, 4)]
+    assert w.cmds == [w.ns(k) for k in (1, 2, 3, 3, 3, 4)]
+    assert w.values[3] == w.values[2] and w.values[4] == w.values[2]
     assert agent.proc.poll() is None, agent.output()
     log = agent.output()
     for what in ("malformed gradient", "malformed pose", "malformed /coverage_map",

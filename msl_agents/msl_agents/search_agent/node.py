@@ -12,12 +12,13 @@ Subscribes (relative names resolve in the robot's namespace ``/agent_k``):
 ``/coverage_map`` (transient local: a late or restarted agent gets every peer's
 latest map); ``/sources/reported`` and ``/sources/confirmed`` (known sources).
 
-Publishes ``cmd_vel`` (TwistStamped, exactly one per tick, stamped with the
-reading's stamp: lockstep), ``/coverage_map`` (its copy, when it changed, at most
-every ``COVERAGE_PERIOD_S``) and ``/sources/reported`` (the detector's reports,
-stamped with the reading's stamp, frame map, status REPORTED). Within a tick the
-coverage map and reports go out before the command, so they are on their way
-before the simulator advances.
+Publishes ``cmd_vel`` (TwistStamped, one decision per tick, stamped with the
+reading's stamp: lockstep; a re-sent reading of the last answered tick, as the
+simulator's first-tick handshake sends, gets the same command again),
+``/coverage_map`` (its copy, when it changed, at most every ``COVERAGE_PERIOD_S``) and
+``/sources/reported`` (the detector's reports, stamped with the reading's stamp, frame
+map, status REPORTED). Within a tick the coverage map and reports go out before the
+command, so they are on their way before the simulator advances.
 
 Run: ``search-agent --ros-args -r __ns:=/agent_0 -p team_size:=2 -p use_sim_time:=true``;
 team-coupled: ``search-agent --ros-args -p strategy:=pso -p robots:=[agent_0,agent_1]``.
@@ -72,6 +73,7 @@ class SearchAgentNode(Node):
         self.waiting: list[Tick] = []  # released before /map arrived
         self.early: list[tuple[str, object]] = []  # coverage/reports before the core exists
         self.report_ids = [0] * len(self.names)
+        self.last_cmd: list[TwistStamped | None] = [None] * len(self.names)
         self.stamps = {}  # tick stamp (ns) -> builtin_interfaces/Time of the reading
         self.pub_cmd = [fast_publisher(self, TwistStamped, self._topic(r, C.CMD_VEL),
                                        C.CMD_VEL.qos) for r in self.cfg.robots]
@@ -132,7 +134,8 @@ class SearchAgentNode(Node):
         except ValueError as exc:
             self._warn(f"grad{i}", f"dropping malformed gradient of {self.names[i]}: {exc}")
             return
-        self._released(self.pairer.add_gradient(i, self._stamp(msg), rd))
+        if not self._repeat(i, msg):
+            self._released(self.pairer.add_gradient(i, self._stamp(msg), rd))
 
     def _on_pose(self, i: int, msg: PoseWithCovarianceStamped) -> None:
         try:
@@ -140,7 +143,17 @@ class SearchAgentNode(Node):
         except ValueError as exc:
             self._warn(f"pose{i}", f"dropping malformed pose of {self.names[i]}: {exc}")
             return
-        self._released(self.pairer.add_pose(i, self._stamp(msg), pose))
+        if not self._repeat(i, msg):
+            self._released(self.pairer.add_pose(i, self._stamp(msg), pose))
+
+    def _repeat(self, i: int, msg: object) -> bool:
+        """A re-sent reading of the tick robot ``i`` answered last (the simulator re-sends its
+        first tick until every robot answered): answer again with the same command."""
+        last = self.last_cmd[i]
+        if last is None or stamp_ns(msg.header.stamp) != stamp_ns(last.header.stamp):
+            return False
+        self.pub_cmd[i].publish(last)
+        return True
 
     def _stamp(self, msg: object) -> int:
         ns = stamp_ns(msg.header.stamp)
@@ -240,8 +253,10 @@ class SearchAgentNode(Node):
                                    f"{d.concentration:.3f}")
         for r, robot in enumerate(self.cfg.robots):
             if tick.complete[r]:
-                self.pub_cmd[r].publish(M.cmd_msg(stamp, C.base_frame(robot or self.names[r]),
-                                                  res.cmd[r, 0], res.cmd[r, 1]))
+                cmd = M.cmd_msg(stamp, C.base_frame(robot or self.names[r]), res.cmd[r, 0],
+                                res.cmd[r, 1])
+                self.last_cmd[r] = cmd
+                self.pub_cmd[r].publish(cmd)
 
 
 def main(args: list[str] | None = None) -> int:
