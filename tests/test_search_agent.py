@@ -256,3 +256,18 @@ def test_unknown_key_in_a_parameter_file_exits_2(launch, tmp_path):
     proc = launch(["search-agent", "--ros-args", "--params-file", str(p)], name="badfile")
     assert proc.proc.wait(timeout=60) == 2, proc.output()
     assert "sped:" in proc.output()
+
+
+def test_runs_in_a_node_container_and_exits_2_there_too(launch, tmp_path):
+    import yaml
+
+    spec = tmp_path / "container.yaml"
+    cls = "msl_agents.search_agent.node:SearchAgentNode"
+    spec.write_text(yaml.safe_dump({"nodes": [
+        {"class": cls, "args": ["--ros-args", "-r", "__ns:=/agent_0", "-p", "team_size:=2",
+                                "-p", "strategy:=brw"]},
+        {"class": cls, "args": ["--ros-args", "-r", "__ns:=/agent_1", "-p", "team_size:=2",
+                                "-p", "strategy:=spiral"]}]}))
+    proc = launch(["msl-container", str(spec)], name="container")
+    assert proc.proc.wait(timeout=60) == 2, proc.output()
+    assert "strategy:" in proc.output()

@@ -56,8 +56,8 @@ COVERAGE_SUB = C.QosSpec(C.Reliability.RELIABLE, C.Durability.TRANSIENT_LOCAL, 1
 class SearchAgentNode(Node):
     """See the module docstring."""
 
-    def __init__(self) -> None:
-        super().__init__(K.NODE_NAME)
+    def __init__(self, **node_kwargs: object) -> None:  # e.g. cli_args (msl-container)
+        super().__init__(K.NODE_NAME, **node_kwargs)
         P.declare(self, K.SearchAgentConfig)
         self.cfg: K.SearchAgentConfig = P.read(self, K.SearchAgentConfig)
         ns = self.get_namespace()
