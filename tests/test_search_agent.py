@@ -2,6 +2,7 @@
 
 * every tick is decided once (a re-sent first tick gets the same command), stamped
   with its reading, the robots drive, and the same seed gives the same commands;
+* one team-coupled process (PSO) answers every tick of each of its robots;
 * a source is reported on /sources/reported (frame map, status REPORTED, the
   reading's stamp) and the referee scores it;
 * bad parameters and policy files exit with code 2 naming the field.
@@ -193,6 +194,19 @@ def test_agents_answer_every_tick_with_its_stamp_drive_and_repeat_with_the_seed(
         runs.append({r: sorted(set(probe.cmd[r])) for r in robots})
     for r in robots:  # same seed, same commands (ENN: also the merged coverage copies)
         assert runs[0][r] == runs[1][r], f"{r}'s commands differ between two runs"
+
+
+def test_one_team_coupled_process_answers_every_robots_ticks(launch, ros, tmp_path):
+    scenario = write_scenario(tmp_path, 2)
+    robots = ["agent_0", "agent_1"]
+    cmd = ["search-agent", "--ros-args", "-p", "robots:=[agent_0,agent_1]", "-p", "strategy:=pso",
+           "-p", "seed:=3", "-p", "sensor_qos:=reliable", "-p", "use_sim_time:=true"]
+    probe, rep = run_mission(launch, ros, tmp_path, "team", [cmd], scenario, 120, robots)
+    assert rep["ticks"] == 120 and rep["lost_robots"] == [], rep
+    for r in robots:
+        check_every_tick_answered_once(probe, r, 120)
+        xy = np.array(probe.truth[r])
+        assert np.hypot(*np.diff(xy, axis=0).T).sum() > 1.0, f"{r} did not drive"
 
 
 def test_a_found_source_is_reported_and_scored(launch, ros, tmp_path):
