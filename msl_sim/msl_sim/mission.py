@@ -30,7 +30,6 @@ import json
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -39,242 +38,18 @@ from typing import Any
 from msl_runtime import contract as C
 from msl_sim.domains import DomainClaim, claim_domain
 from msl_sim.errors import EXIT_INVALID_INPUT, ConfigError
-from msl_sim.scenario import Scenario, find_scenario, load_scenario
-from msl_sim.supervise import ProcSpec, Supervisor
+from msl_sim.mission_plan import OUTPUTS, MissionPlan, attach_restores, ros_args
+from msl_sim.scenario import find_scenario, load_scenario
+from msl_sim.supervise import Supervisor
 
-#: Node classes of the entry points ``--single-process`` runs in one msl-container.
-NODE_CLASSES = {"localization-node": "msl_localization.localization_node:LocalizationNode",
-                "scripted-driver": "msl_agents.scripted_driver:ScriptedDriver",
-                "mdp-agent": "msl_planner.mdp_agent_node:MdpAgentNode"}
-#: Entries of a mission directory that ``--overwrite`` removes.
-OUTPUTS = ("bag", "report.json", "mission.png", "logs", "state", "processes.json")
+__all__ = ["MissionPlan", "main", "ros_args"]
 
-
-def ros_args(params: dict[str, object], ns: str | None = None) -> list[str]:
-    """``--ros-args -p k:=v ...`` for a parameter mapping (+ a namespace remap)."""
-    out = ["--ros-args"]
-    if ns:
-        out += ["-r", f"__ns:=/{ns}"]
-    for k, v in params.items():
-        if isinstance(v, bool):
-            s = "true" if v else "false"
-        elif isinstance(v, list | tuple):
-            s = "[" + ",".join(str(x) for x in v) + "]"
-        else:
-            s = str(v)
-        out += ["-p", f"{k}:={s}"]
-    return out
-
-
-def _have(cmd: str) -> bool:
-    return shutil.which(cmd) is not None
-
-
-def declared(package: str, config: str) -> set[str]:
-    """Parameter names a node declares, from its shipped ``config/<config>.yaml``
-    (the mirror of its parameter dataclass); empty if not installed."""
-    try:
-        import yaml
-        from ament_index_python.packages import get_package_share_directory
-
-        path = Path(get_package_share_directory(package)) / "config" / f"{config}.yaml"
-        data = yaml.safe_load(path.read_text())
-        (node,) = data.values()
-        return set(node["ros__parameters"])
-    except Exception:  # not installed / not readable: declare nothing extra
-        return set()
-
-
-def _only(params: dict[str, object], names: set[str]) -> dict[str, object]:
-    return {k: v for k, v in params.items() if k in names}
-
-
-def _recorder_supports_append() -> bool:
-    try:
-        out = subprocess.run(["msl-bag", "record", "--help"], capture_output=True, text=True,
-                             timeout=60).stdout
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-    return "--append" in out
-
-
-class MissionPlan:
-    """The processes of a mission (in start order) and what the report says about them."""
-
-    def __init__(self, scn: Scenario, scenario_arg: str, args: argparse.Namespace,
-                 out: Path) -> None:
-        self.scn, self.args, self.out = scn, args, out
-        self.lockstep = args.mode == "lockstep"
-        self.seed = scn.seed if args.seed is None else args.seed
-        self.sensor_qos = "reliable" if self.lockstep else "best_effort"
-        self.procs: list[ProcSpec] = []
-        self.contained: list[ProcSpec] = []  # nodes run inside the container process
-        self.info: dict[str, Any] = {}
-        self.respawn = args.respawn
-        if args.record:
-            self.procs.append(self._recorder())
-        self.procs.append(self._sim(scenario_arg))
-        robots = scn.robot_names()
-        if args.localization == "pf":
-            self.procs.append(self._localization(robots))
-        self.procs += self._search([r for r in robots if r.startswith("agent_")])
-        if C.MDP_AGENT in robots:
-            self.procs.append(self._mdp())
-        if args.single_process:
-            self._contain()
-
-    def _contain(self) -> None:
-        """Run the robot-side nodes in one ``msl-container`` process (one executor)."""
-        inside = [p for p in self.procs if p.cmd[0] in NODE_CLASSES]
-        if not inside:
-            return
-        state = self.out / "state"
-
-        def spec(k: int) -> list[str]:
-            nodes = [{"class": NODE_CLASSES[p.cmd[0]],
-                      "args": (p.command(k) if (k and p.command) else p.cmd)[1:]}
-                     for p in inside]
-            state.mkdir(parents=True, exist_ok=True)
-            path = state / f"container_{k}.yaml"
-            import yaml
-
-            path.write_text(yaml.safe_dump({"nodes": nodes}, sort_keys=False))
-            return ["msl-container", str(path)]
-
-        def after(k: int) -> str:
-            return "; ".join(n for n in (p.after_start(k) for p in inside if p.after_start) if n)
-
-        self.procs = [p for p in self.procs if p not in inside]
-        self.contained = inside
-        self.procs.append(ProcSpec("robots", [], respawn=self.respawn, command=spec,
-                                   after_start=after))
-        self.info["single_process"] = [p.name for p in inside]
-
-    # ------------------------------------------------------------ processes
-    def _recorder(self) -> ProcSpec:
-        # niced: the recorder has deep queues and may lag a little; the lockstep chain
-        # (simulator -> controllers) may not (3 robots: 144 -> 211 ticks/s, no loss)
-        base = ["nice", "-n", "19", "msl-bag", "record", "--use-sim-time",
-                *self.args.record_args.split()]
-        bag = self.out / "bag"
-        self.info["recorder"] = {"bag": str(bag), "append": None, "restart_dirs": []}
-
-        def command(k: int) -> list[str]:
-            if self.info["recorder"]["append"] is None:
-                self.info["recorder"]["append"] = _recorder_supports_append()
-            if self.info["recorder"]["append"]:
-                return [*base, "-o", str(bag), "--append"]
-            d = self.out / f"bag.{k}"
-            self.info["recorder"]["restart_dirs"].append(str(d))
-            return [*base, "-o", str(d)]
-
-        return ProcSpec("recorder", [*base, "-o", str(bag)], stop_order=3,
-                        respawn=self.respawn, command=command, start_delay=1.0)
-
-    def _sim(self, scenario_arg: str) -> ProcSpec:
-        a = self.args
-        params: dict[str, object] = {
-            "scenario": scenario_arg, "perfect_localization": a.localization == "perfect",
-            "mode": a.mode, "output_dir": str(self.out), "use_sim_time": False,
-            # with a recorder, wait until it reads every per-robot topic: nothing is lost
-            "wait_subscribers": 1 if a.record else 0, "start_timeout": 20.0,
-        }
-        if a.seed is not None:
-            params["seed"] = a.seed
-        if a.max_ticks:
-            params["max_ticks"] = a.max_ticks
-        if a.lockstep_timeout is not None:
-            params["lockstep_timeout"] = a.lockstep_timeout
-        return ProcSpec("sim", ["msl-sim", *ros_args(params)], essential=True, stop_order=0)
-
-    def _localization(self, robots: list[str]) -> ProcSpec:
-        params: dict[str, object] = {"robots": robots, "use_sim_time": True}
-        names = declared("msl_localization", "localization")
-        extra = {"sensor_qos": self.sensor_qos}
-        if self.lockstep:
-            # the odometry of a reading's tick always comes in lockstep: wait for it
-            # (a wall-clock fallback would make the run depend on the machine's load)
-            extra["odom_wait"] = 5.0
-        params.update(_only(extra, names))
-        return ProcSpec("localization", ["localization-node", *ros_args(params)],
-                        respawn=self.respawn)
-
-    def _search(self, robots: list[str]) -> list[ProcSpec]:
-        a, s = self.args, self.scn
-        strategy = a.search or C.DEFAULT_SEARCH
-        if not robots:
-            self.info["search"] = {"strategy": None, "node": None}
-            return []
-        if _have("search-agent"):
-            common: dict[str, object] = {
-                "strategy": strategy, "team_size": len(robots), "thrust1": s.robots.thrust1,
-                "turn_step": s.robots.turn_step, "dt": s.mission.dt,
-                "confirm_radius": s.mission.confirm_radius, "seed": self.seed,
-                "sensor_qos": self.sensor_qos, "use_sim_time": True}
-            self.info["search"] = {"strategy": strategy, "node": "search-agent",
-                                   "requested": strategy}
-            if strategy in C.TEAM_COUPLED_SEARCH:
-                return [ProcSpec("search_agents", ["search-agent", *ros_args(
-                    {**common, "robots": robots})], respawn=self.respawn)]
-            return [ProcSpec(f"search_{r}", ["search-agent", *ros_args(common, ns=r)],
-                             respawn=self.respawn) for r in robots]
-        why = "search-agent is not installed: lawnmower through scripted-driver"
-        if a.search not in (None, "lawnmower"):
-            raise ConfigError("--search", f"{a.search!r} needs the search-agent node, which is "
-                                          "not installed (only lawnmower runs without it)")
-        if a.search is None:
-            print(f"msl-mission: {why} (instead of the default {C.DEFAULT_SEARCH!r})",
-                  file=sys.stderr)
-        self.info["search"] = {"strategy": "lawnmower", "node": "scripted-driver",
-                               "requested": strategy, "note": why}
-        return [ProcSpec(f"search_{r}", ["scripted-driver", *ros_args({
-            "pattern": "lawnmower", "team_index": k, "team_size": len(robots),
-            "speed": s.robots.thrust2, "report_sources": True, "use_sim_time": True}, ns=r)],
-            respawn=self.respawn) for k, r in enumerate(robots)]
-
-    def _mdp(self) -> ProcSpec:
-        a, s = self.args, self.scn
-        if a.mdp == "idle" or not _have("mdp-agent"):
-            self.info["mdp_agent"] = {"node": "scripted-driver (idle)"}
-            return ProcSpec("mdp_agent", ["scripted-driver", *ros_args(
-                {"pattern": "idle", "use_sim_time": True}, ns=C.MDP_AGENT)],
-                respawn=self.respawn)
-        params: dict[str, object] = {
-            "use_sim_time": True, "confirm_radius": s.mission.confirm_radius,
-            "thrust1": s.robots.thrust1, "turn_step": s.robots.turn_step, "dt": s.mission.dt,
-            "order": a.order, "sensor_qos": self.sensor_qos}
-        self.info["mdp_agent"] = {"node": "mdp-agent", "order": a.order}
-        cmd = ["mdp-agent", *ros_args(params, ns=C.MDP_AGENT)]
-        return ProcSpec("mdp_agent", cmd, respawn=self.respawn)
-
-
-def attach_restores(plan: MissionPlan, watcher: Any) -> None:
-    """Hook the state restores of respawned nodes to the mission watcher."""
-    state = plan.out / "state"
-    for p in plan.procs + plan.contained:
-        if p.name == "localization":
-            p.after_start = lambda _k: watcher.restore_poses_async()
-        elif p.name == "mdp_agent" and p.cmd[0] == "mdp-agent":
-            base = list(p.cmd)
-
-            def command(k: int, base: list[str] = base) -> list[str]:
-                state.mkdir(parents=True, exist_ok=True)
-                path = state / f"mdp_agent_resume_{k}.json"
-                counts = watcher.write_resume(path)
-                plan.info.setdefault("mdp_resumes", []).append({"file": str(path), **counts})
-                return [*base, "-p", f"resume_file:={path}"]
-
-            p.command = command
-            p.after_start = lambda k: (
-                "resumed with {decisions} decision(s) and {reports} report(s)".format(
-                    **plan.info["mdp_resumes"][-1]))
-
-
-def run(plan: MissionPlan, env: dict[str, str], wall_limit: float) -> tuple[int, Supervisor]:
+def run(plan: MissionPlan, env: dict[str, str], wall_limit: float
+        ) -> tuple[int, Supervisor, Any]:
     """Start the processes, keep them alive, wait for the simulator, stop the rest;
-    returns the simulator's exit code and the supervisor."""
+    returns the simulator's exit code, the supervisor and the (closed) watcher."""
     watcher = None
-    if plan.respawn:
+    if plan.respawn or plan.args.watch:
         from msl_sim.mission_watch import MissionWatcher
 
         localized = plan.scn.robot_names() if plan.args.localization == "pf" else []
@@ -306,16 +81,19 @@ def run(plan: MissionPlan, env: dict[str, str], wall_limit: float) -> tuple[int,
         signal.signal(signal.SIGTERM, old_term)
     sim = next(p for p in plan.procs if p.essential)
     code = sim.proc.returncode if sim.proc else 1
-    return (130 if interrupted and code == 0 else code), sup
+    return (130 if interrupted and code == 0 else code), sup, watcher
 
 
-def complete_report(out: Path, plan: MissionPlan, sup: Supervisor) -> None:
+def complete_report(out: Path, plan: MissionPlan, sup: Supervisor,
+                    watcher: Any = None) -> None:
     """Add what msl-mission knows to the simulator's report.json: restarts, strategy,
-    MDP agent, recorder."""
+    MDP agent, recorder, what became of every report."""
     path = out / "report.json"
     if not path.exists():
         return
     rep = json.loads(path.read_text())
+    if watcher is not None:
+        rep["report_outcomes"] = watcher.outcomes(plan.scn.mission.confirm_radius)
     rep["restarts"] = sup.restart_records()
     rep["search"] = plan.info.get("search")
     rep["mdp"] = plan.info.get("mdp_agent")
@@ -357,6 +135,11 @@ def _summary(out: Path) -> str:
         lines.append(f"    source at ({s['x']:.1f}, {s['y']:.1f}) I={s['intensity']:.2f}: "
                      f"reported {_t(s['reported_at_s'])}, confirmed {_t(s['confirmed_at_s'])}"
                      f"{err}")
+    ro = rep.get("report_outcomes")
+    if ro:
+        lines.append(f"  reports {ro['reports']}: confirmed {ro['confirmed']}, rejected "
+                     f"{ro['rejected']}, unreachable {ro['unreachable']}, merged as duplicates "
+                     f"{ro['merged']}, pending at the end {ro['pending']}")
     for rj in rep.get("rejections", []):
         lines.append(f"    {rj['kind']} {rj['report_robot']}#{rj['report_id']} at "
                      f"({rj['x']:.1f}, {rj['y']:.1f}) at {rj['t']:.1f} s: {rj['reason']}")
@@ -414,6 +197,9 @@ def _parser() -> argparse.ArgumentParser:
                          "agent) in one msl-container process with one executor")
     ap.add_argument("--no-respawn", dest="respawn", action="store_false",
                     help="do not restart nodes that die (default: restart them)")
+    ap.add_argument("--no-watch", dest="watch", action="store_false",
+                    help="without respawn: do not watch reports and decisions either (no "
+                         "report_outcomes in report.json)")
     ap.add_argument("--max-restarts", type=int, default=5,
                     help="restarts per process at most (default 5)")
     ap.add_argument("--domain-id", type=int, default=None,
@@ -468,8 +254,8 @@ def main(argv: list[str] | None = None) -> int:
         env["ROS_DOMAIN_ID"] = str(claim.domain_id)
     try:
         print(f"msl-mission: {scn.summary()} -> {out} (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']})")
-        code, sup = run(plan, env, args.wall_limit)
-        complete_report(out, plan, sup)
+        code, sup, watcher = run(plan, env, args.wall_limit)
+        complete_report(out, plan, sup, watcher)
     finally:
         if claim is not None:
             claim.release()
