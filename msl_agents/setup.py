@@ -11,7 +11,10 @@ ENTRY_POINTS: list[str] = [
     "msl-optbench = msl_agents.optbench:main",
     "msl-train = msl_agents.training.train:main",
     "scripted-driver = msl_agents.scripted_driver:main",
+    "search-agent = msl_agents.search_agent.node:main",
     "msl-benchmark = msl_agents.benchmark.cli:main",
+    # the node container lives in msl_runtime (msl_interfaces builds no entry points)
+    "msl-container = msl_runtime.container:main",
 ]
 
 setup(
