@@ -8,8 +8,10 @@
   <license>Apache-2.0</license>
 
   <exec_depend>msl_interfaces</exec_depend>
-  <!-- offline tools only (msl-train, validation): the world model -->
+  <!-- offline tools only (msl-benchmark, msl-train, validation): the world model, the MDP agent core, the filters -->
   <exec_depend>msl_sim</exec_depend>
+  <exec_depend>msl_planner</exec_depend>
+  <exec_depend>msl_localization</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

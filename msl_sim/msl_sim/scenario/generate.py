@@ -5,7 +5,7 @@
 returns the validated :class:`~msl_sim.scenario.Scenario`); ``msl-scenario
 generate FAMILY --seed N`` writes it as YAML. The same (family, seed) always
 gives the same scenario (the generator draws from
-``numpy.random.default_rng([crc32(family), seed])`` only; bump
+``numpy.random.default_rng([crc32(family), seed, 1])`` only; bump
 :data:`GENERATOR_VERSION` whenever that changes what a seed gives).
 
 Families (sizes in m; resolution 1 m, so cells = metres):
@@ -39,10 +39,13 @@ Common to every family (documented defaults, chosen for the benchmark budget):
 * Team: ``n_search = clip(round(A / 350 m²), 2, 4)`` search agents for the
   reachable free area A, plus the MDP agent, all starting around one random
   free cell of the largest free region (random heading).
-* ``mission.max_time = max(MAX_TIME_FACTOR · T_cov, 120 s)`` rounded up to 10 s,
-  with T_cov the coverage bound (:func:`msl_sim.scenario.bounds.coverage_time`:
-  free area / (n_search · swath · thrust 1), swath 3 m): a sweep at thrust 1
-  fits twice, so every mission is feasible for a team that searches sensibly.
+* ``mission.max_time = max(MAX_TIME_FACTOR · T_cov, 120 s)`` rounded up to 10 s
+  (factor 1.5), with T_cov the coverage bound
+  (:func:`msl_sim.scenario.bounds.coverage_time`: free area / (n_search · swath ·
+  thrust 1), swath 3 m): a full sweep at thrust 1 fits one and a half times, a
+  sweep at thrust 2 (what the baselines drive) more than four times, so every
+  mission is feasible for a team that searches sensibly. (Version 1 used 2 ·
+  T_cov; 1.5 keeps the default benchmark within its 10-minute budget.)
 * Sources: in the start's 4-connected free region, >= 6 m from the start and
   >= 4 m from each other, at a cell centre jittered by up to 0.3 m.
 * Beacons: the four map corners, range model, 0.2 m noise, 2 % outliers
@@ -72,8 +75,11 @@ from msl_sim.scenario.maps import FREE_CHAR, OBSTACLE_CHAR, spread_poses
 from msl_sim.scenario.parse import parse_scenario
 from msl_sim.scenario.spec import Scenario
 
-#: Bump when a (family, seed) pair would generate a different scenario.
-GENERATOR_VERSION = 1
+#: Bump when a (family, seed) pair would generate a different scenario (v2: max_time
+#: 1.5 T_cov instead of 2 T_cov; the worlds themselves are those of v1).
+GENERATOR_VERSION = 2
+#: Mixed into the generator's seed; bump (with GENERATOR_VERSION) only to draw new worlds.
+_WORLD_STREAM = 1
 
 #: Seeds of the benchmark's worlds (``msl-benchmark --seeds N`` uses 0..N-1).
 BENCHMARK_SEEDS = range(0, 10_000)
@@ -83,7 +89,7 @@ VALIDATION_SEEDS = range(10_000, 20_000)
 TRAINING_SEEDS = range(1_000_000, 2**31 - 1)
 
 #: mission.max_time = MAX_TIME_FACTOR × T_cov (at least MIN_MAX_TIME_S).
-MAX_TIME_FACTOR = 2.0
+MAX_TIME_FACTOR = 1.5
 MIN_MAX_TIME_S = 120.0
 #: Reachable free area per search agent used to size the team (m²), and the team limits.
 AREA_PER_AGENT = 350.0
@@ -418,13 +424,18 @@ def _draft(fam: Family, rng: np.random.Generator, seed: int) -> dict | None:
     return d
 
 
+def max_time_for(scn: Scenario, n_search: int | None = None) -> float:
+    """The generator's max_time (s) for ``scn`` with ``n_search`` search agents (default
+    the scenario's): MAX_TIME_FACTOR · T_cov, at least MIN_MAX_TIME_S, rounded up to 10 s."""
+    t_cov = coverage_time(scn, n_search)
+    return float(10 * math.ceil(max(MAX_TIME_FACTOR * t_cov, MIN_MAX_TIME_S) / 10))
+
+
 def _finish(fam: Family, d: dict) -> bool:
     """Set max_time from T_cov and check the family's own invariants; False to retry."""
     d["mission"]["max_time"] = 1.0  # placeholder: parse needs a positive value
     scn = parse_scenario(d)
-    t_cov = coverage_time(scn)
-    d["mission"]["max_time"] = float(10 * math.ceil(max(MAX_TIME_FACTOR * t_cov,
-                                                        MIN_MAX_TIME_S) / 10))
+    d["mission"]["max_time"] = max_time_for(scn)
     if fam.name == "dead_space":
         return dead_fraction(scn) >= DEAD_FRACTION
     return True
@@ -453,7 +464,7 @@ def generate(family: str, seed: int) -> dict:
     if seed < 0:
         raise ValueError(f"seed must be >= 0, got {seed}")
     fam = FAMILIES[family]
-    rng = np.random.default_rng([zlib.crc32(family.encode()), int(seed), GENERATOR_VERSION])
+    rng = np.random.default_rng([zlib.crc32(family.encode()), int(seed), _WORLD_STREAM])
     for _ in range(_ATTEMPTS):
         d = _draft(fam, rng, seed)
         if d is None:
