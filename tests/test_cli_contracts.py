@@ -20,6 +20,7 @@ NODES = {
     "localization-node": ("msl_localization.node_config:LocalizationConfig", "localization"),
     "scripted-driver": ("msl_agents.scripted_driver:DriverConfig", "scripted_driver"),
     "mdp-agent": ("msl_planner.agent_core:AgentConfig", "mdp_agent"),
+    "search-agent": ("msl_agents.search_agent.config:SearchAgentConfig", "search_agent"),
 }
 CMAKE_TOOLS = ["msl-topic", "msl-node"]  # installed by msl_interfaces/CMakeLists.txt
 
@@ -48,8 +49,8 @@ def config_class(spec: str) -> type:
 def test_the_list_of_node_entry_points_is_complete():
     # a new node entry point must be added to NODES (and so gets the tests below)
     known_tools = {"msl-mission", "msl-scenario", "msl-bag", "msl-optbench", "msl-locbench",
-                   "msl-qlearn", "msl-train", "msl-benchmark", *CMAKE_TOOLS}
-    assert set(entry_points()) - known_tools - set(NODES) <= {"search-agent"}
+                   "msl-qlearn", "msl-train", "msl-benchmark", "msl-container", *CMAKE_TOOLS}
+    assert set(entry_points()) - known_tools - set(NODES) == set()
 
 
 @pytest.mark.slow
@@ -82,6 +83,9 @@ BAD = [
     ("msl-sim", "max_ticks:=1.5", "max_ticks"),
     ("mdp-agent", "bogus:=1", "bogus"),
     ("mdp-agent", "connectivity:=many", "connectivity"),
+    ("search-agent", "bogus:=1", "bogus"),
+    ("search-agent", "strategy:=teleport", "strategy"),
+    ("search-agent", "thrust1:=-1.0", "thrust1"),
 ]
 
 
@@ -139,6 +143,7 @@ IDLE = [
     (["localization-node"], "localization"),
     (["scripted-driver"], "scripted_driver"),
     (["mdp-agent"], "mdp_agent"),
+    (["search-agent", "--ros-args", "-r", "__ns:=/agent_0"], "search_agent"),
     (["msl-bag", "record", "-o", "{tmp}/rec", "-e", "^/nothing$"], "msl_bag_recorder"),
     (["msl-bag", "play", "{bag}", "--keep-alive"], "msl_bag_player"),
     (["msl-topic", "echo", "/nothing", "std_msgs/msg/String"], None),

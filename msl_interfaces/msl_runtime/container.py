@@ -106,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point ``msl-container FILE [--ros-args ...]``."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(__doc__)
+        print("usage: msl-container FILE [--ros-args ...]\n\n" + (__doc__ or ""),
+              file=sys.stdout if argv else sys.stderr)
         return 0 if argv else EXIT_INVALID_INPUT
     try:
         spec = load_spec(argv[0])

@@ -291,6 +291,10 @@ class MissionBatch:
                 self.cores[w].receive_report(target)
         self._new_reports = []
         for w in np.flatnonzero(~self.done & self.fresh[:, r]):
+            if not lagging:  # the search agents' poses, as msl-mission's peers:=[agent_..]
+                for p in np.flatnonzero(self.fresh[w, :r]):
+                    self.cores[w].set_peer(self.names[p], t, float(pose[w, p, 0]),
+                                           float(pose[w, p, 1]))
             x, y, yaw = (float(v) for v in pose[w, r])
             if lagging:
                 out = self.cores[w].step(x, y, yaw, t)
