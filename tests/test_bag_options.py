@@ -156,7 +156,17 @@ def test_restarted_recorder_resumes_the_bag_in_its_next_file(launch, ros, tmp_pa
 
     bag = tmp_path / "resumed"
     rec = launch(["msl-bag", "record", "-o", str(bag), "/chatter"], name="record")
+    first_file = bag / "resumed_0.mcap"
+
+    def size() -> int:
+        return first_file.stat().st_size if first_file.exists() else 0
+
+    _publish_for(ros, 0.2, 50, with_clock=False)  # the recorder is subscribed
+    s0 = size()
     _publish_for(ros, 2.0, 50, with_clock=False)
+    # kill only once a chunk with these messages is on disk (a loaded machine may
+    # flush late): what is lost is then "all but the last flush", whatever the load
+    assert spin_until(ros, lambda: size() > s0, 60), rec.output()[-2000:]
     rec.proc.send_signal(signal.SIGKILL)
     rec.proc.wait(timeout=10)
     again = launch(["msl-bag", "record", "-o", str(bag), "/chatter", "--resume"],

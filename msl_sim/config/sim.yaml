@@ -9,7 +9,7 @@ msl_sim:
     lockstep_timeout: -1.0        # wall s to wait for cmd_vel; -1: scenario mission.lockstep_timeout
     lost_after: -1                # silent ticks before a robot is lost; -1: scenario mission.lost_after
     start_timeout: 10.0           # wall s to wait for every robot's cmd_vel publisher
-    wait_subscribers: 0           # also wait until every per-robot topic has this many readers
+    wait_subscribers: 0           # also wait until every per-robot topic and /clock have this many readers (/tf: never waited for)
     realtime_factor: 1.0          # realtime mode: sim seconds per wall second
     output_dir: ''                # report.json directory; '' = ./msl_runs/<scenario>-<stamp>
     write_report: true

@@ -26,7 +26,8 @@ class SimConfig:
     start_timeout: float = param(10.0, "wall time to wait for every robot's cmd_vel publisher",
                                  "s")
     wait_subscribers: int = param(
-        0, "also wait until every per-robot topic and /clock has this many readers")
+        0, "also wait until every per-robot topic and /clock has this many readers "
+           "(/tf is never waited for)")
     realtime_factor: float = param(1.0, "realtime mode: sim seconds per wall second")
     output_dir: str = param("", "where report.json goes; '' = ./msl_runs/<scenario>-<stamp>")
     write_report: bool = param(True, "write report.json (and mission.png) at the end")

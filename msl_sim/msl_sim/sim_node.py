@@ -61,7 +61,6 @@ class SimNode(Node):
             f"scenario {self.scn.summary()}; mode {self.cfg.mode}; robots {self.robots}; "
             f"perfect_localization={self.cfg.perfect_localization}")
 
-    # ------------------------------------------------------------ init steps
     def _configure(self) -> None:
         """Parameters, scenario, world, simulator, referee, lockstep state."""
         P.declare(self, SimConfig)
@@ -126,7 +125,6 @@ class SimNode(Node):
                                      lambda msg, ev=events: self._on_source(ev, msg),
                                      qos(spec.qos))
 
-    # ------------------------------------------------------------ publishing
     def _publish_markers(self) -> None:
         self.pub_markers.publish(self.msgs.markers(self.tick * self.dt, self.sim.confirmed[0],
                                                    float(self.sim.tide_level[0])))
@@ -143,7 +141,7 @@ class SimNode(Node):
         t_ns = stamp_ns(stamp)
         self.gate.open(t_ns)
         self.truth_by_stamp[t_ns] = sim.pose[0].copy()
-        if len(self.truth_by_stamp) > 60:  # keep the last 60 ticks (dicts keep insertion order)
+        if len(self.truth_by_stamp) > 60:  # the last 60 ticks (dicts keep insertion order)
             del self.truth_by_stamp[next(iter(self.truth_by_stamp))]
         self._send_readings()
 
@@ -151,7 +149,6 @@ class SimNode(Node):
         for pub, msg in self.tick_pubs:
             pub.publish(msg)
 
-    # ------------------------------------------------------------ callbacks
     def _on_cmd(self, r: int, msg: TwistStamped) -> None:
         res = self.gate.offer(r, stamp_ns(msg.header.stamp), msg.twist.linear.x,
                               msg.twist.angular.z)
@@ -199,7 +196,6 @@ class SimNode(Node):
                 + (f"source {idx} attenuated" if idx >= 0 else "no source there (false report)"))
             self._publish_markers()
 
-    # ------------------------------------------------------------ stepping
     def _advance(self) -> None:
         """Close the tick, step the world with its commands and score it."""
         closed = self.gate.close()
@@ -243,8 +239,9 @@ class SimNode(Node):
         waiting = [n for n in self.robots
                    if self.count_publishers(C.robot_topic(n, C.CMD_VEL)) == 0]
         if self.cfg.wait_subscribers > 0:
-            waiting += [pub.topic_name for pub, _ in self.tick_pubs
-                        if pub.get_subscription_count() < self.cfg.wait_subscribers]
+            waiting += [pub.topic_name for pub, _ in self.tick_pubs  # /tf is optional
+                        if pub.topic_name != C.TF.name
+                        and pub.get_subscription_count() < self.cfg.wait_subscribers]
             # commands come from other processes: count readers besides ourselves
             waiting += [t for t in (C.robot_topic(n, C.CMD_VEL) for n in self.robots)
                         if self.count_subscribers(t) < 1 + self.cfg.wait_subscribers]

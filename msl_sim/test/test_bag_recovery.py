@@ -8,7 +8,6 @@ import signal
 import struct
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -153,23 +152,34 @@ S = store.types["std_msgs/msg/String"]
 w = BagWriter(Path(sys.argv[1]), flush_period_s=0.5)
 cid = w.add_topic("/chatter", "std_msgs/msg/String")
 print("ready", flush=True)
-i = 0
+f = Path(sys.argv[1]) / (Path(sys.argv[1]).name + "_0.mcap")
+i, size = 0, -1
 while True:
     w.write(cid, bytes(store.serialize_cdr(S(data=str(i)), "std_msgs/msg/String")),
             time.time_ns())
+    now = f.stat().st_size if f.exists() else 0
+    if now > size:  # a chunk reached the file: every message before this one is on disk
+        size = now
+        print(f"flushed {i - 1}", flush=True)
     i += 1
     time.sleep(0.001)
 """
 
 
-def test_sigkilled_writer_process_loses_at_most_the_last_second(tmp_path):
+def test_sigkilled_writer_process_loses_only_what_came_after_its_last_flush(tmp_path):
+    # The writer reports each flush it saw reach the file (flush_period_s 0.5); it is
+    # killed after its third one. Everything up to the last reported flush must be
+    # recovered, in order: nothing depends on how fast the machine is.
     bag = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-c", WRITER_SCRIPT, str(bag)],
                             stdout=subprocess.PIPE, text=True)
+    flushed: list[int] = []
     try:
         assert proc.stdout.readline().strip() == "ready"
-        time.sleep(1.8)
-        killed_ns = time.time_ns()
+        while len([i for i in flushed if i >= 0]) < 3:
+            line = proc.stdout.readline()
+            assert line.startswith("flushed "), line
+            flushed.append(int(line.split()[1]))
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)
     finally:
@@ -179,8 +189,8 @@ def test_sigkilled_writer_process_loses_at_most_the_last_second(tmp_path):
     assert cli.main(["reindex", str(bag)]) == 0
     r = BagReader(bag)
     idx = [index_of(m.data) for m in r.messages()]
-    assert len(idx) > 100 and idx == list(range(len(idx)))
-    assert r.end_ns >= killed_ns - 1_000_000_000
+    assert idx == list(range(len(idx)))
+    assert len(idx) >= flushed[-1] + 1 > 0
     assert (bag / "metadata.yaml").exists()
 
 
