@@ -31,7 +31,7 @@ setup(
     maintainer_email="maintainers@msl-robotics.org",
     description=(
         "Scenario files and validation, the vectorised world model, the simulator node "
-        "with its referee, the scripted driver, MCAP record/play/info tools and the "
+        "with its referee, MCAP record/play/info tools, the scenario families and the "
         "mission launcher."
     ),
     license="Apache-2.0",

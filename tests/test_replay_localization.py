@@ -1,8 +1,10 @@
 """Replay into localization loses nothing and reproduces the live poses (issue 13.2).
 
 Live: the simulator (lockstep, no perfect localization), the localization node
-and the scripted driver run 600 ticks of the default mission while a niced
-recorder records everything (as msl-mission does). Replay: the recipe of
+and the scripted driver run 600 ticks of the default mission while a recorder
+records everything (not niced here, unlike msl-mission: on a loaded machine a
+niced recorder may fall behind its publishers' history, and this test is about
+the replay, not the recorder's headroom). Replay: the recipe of
 docs/bags.md -- ``msl-bag play BAG --topics /map /clock /agent_0/beacons
 /agent_0/odom -r 2 --wait-for-subscribers`` into a fresh ``localization-node
 -p robots:=[agent_0] -p sensor_qos:=reliable`` (a reliable subscription also
@@ -40,7 +42,7 @@ def _stamp(m) -> int:
 
 
 def _live_run(launch, ros, bag: Path) -> None:
-    rec = launch(["nice", "-n", "19", "msl-bag", "record", "-o", str(bag), "-x", EXCLUDE,
+    rec = launch(["msl-bag", "record", "-o", str(bag), "-x", EXCLUDE,  # not niced (docstring)
                   "--use-sim-time"], name="recorder")
     common = ["-p", "use_sim_time:=true", "-p", "sensor_qos:=reliable"]
     loc = launch(["localization-node", "--ros-args", "-p", f"robots:={ROBOTS}", *common],
@@ -58,7 +60,7 @@ def _live_run(launch, ros, bag: Path) -> None:
     assert sim.proc.wait(timeout=600) == 0, sim.output()[-2000:]
     assert "timeout" not in sim.output().lower() or "lost" not in sim.output(), sim.output()
     time.sleep(1.0)
-    assert rec.stop() == 0, rec.output()[-2000:]
+    assert rec.stop(timeout=120) == 0, rec.output()[-2000:]  # a loaded machine: may drain slowly
 
 
 def _replay(launch, ros, bag: Path, *play_args: str) -> dict[int, tuple]:

@@ -54,13 +54,16 @@ def _collect_tf(ros, store: dict) -> None:
     from tf2_msgs.msg import TFMessage
 
     from msl_runtime import contract as C
-    from msl_runtime.ros_common import qos
 
     def on_tf(m):
         for t in m.transforms:
             store[(t.header.frame_id, t.child_frame_id, _stamp(t.header))] = _xyyaw(t.transform)
 
-    ros.create_subscription(TFMessage, C.TF.name, on_tf, qos(C.TF.qos))
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    # deep enough for the whole run (several publishers share one reader history)
+    ros.create_subscription(TFMessage, C.TF.name, on_tf,
+                            QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE))
 
 
 @pytest.mark.slow
@@ -88,7 +91,8 @@ def test_map_odom_base_link_chain_places_robots_at_the_localization_estimate(lau
     spin_until(ros, lambda: False, 1.0)
     launch(["scripted-driver", "--ros-args", "-p", f"robots:={robots}",
             "-p", "use_sim_time:=true"], name="driver")
-    assert sim.proc.wait(timeout=300) == 0, sim.output()[-2000:]
+    assert spin_until(ros, lambda: sim.proc.poll() is not None, 300), sim.output()[-2000:]
+    assert sim.proc.returncode == 0, sim.output()[-2000:]
     spin_until(ros, lambda: False, 1.0)
     checked = 0
     for r in ROBOTS:
@@ -97,7 +101,10 @@ def test_map_odom_base_link_chain_places_robots_at_the_localization_estimate(lau
         map_odom = {s: v for (p, c, s), v in tf.items() if (p, c) == ("map", f"{r}/odom")}
         # (the first ticks may pass before this test's /tf subscription has matched)
         assert len(odom_base) >= 20 and len(map_odom) >= 20, (r, len(odom_base), len(map_odom))
+        first = min(set(map_odom) & set(odom_base))  # both publishers matched from here on
         for s, corr in map_odom.items():
+            if s < first:
+                continue
             est = compose(corr, odom_base[s])  # map -> odom -> base_link at the same stamp
             np.testing.assert_allclose(est[:2], poses[(r, s)][:2], atol=1e-6)
             assert abs(math.remainder(est[2] - poses[(r, s)][2], math.tau)) < 1e-6
@@ -126,7 +133,8 @@ def test_perfect_localization_tf_chain_is_the_ground_truth(launch, ros):
     spin_until(ros, lambda: False, 1.0)
     launch(["scripted-driver", "--ros-args", "-p", "robots:=[agent_0,agent_1,mdp_agent]"],
            name="driver")
-    assert sim.proc.wait(timeout=300) == 0, sim.output()[-2000:]
+    assert spin_until(ros, lambda: sim.proc.poll() is not None, 300), sim.output()[-2000:]
+    assert sim.proc.returncode == 0, sim.output()[-2000:]
     spin_until(ros, lambda: False, 1.0)
     stamps = sorted(s for (p, c, s) in tf if (p, c) == ("map", "agent_1/odom"))
     assert len(stamps) >= 15

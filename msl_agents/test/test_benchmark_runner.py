@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from msl_agents.benchmark.lagged import Lagged, TeamCoverage, stamp_s
 from msl_agents.benchmark.runner import MissionBatch, run_mission, with_team
 from msl_agents.search.base import Detection, SearchObs, SourceDetector
+from msl_agents.search.lagged import Lagged, TeamCoverage, stamp_s
 from msl_runtime import contract as C
 from msl_sim.scenario import parse_scenario
 

@@ -3,7 +3,8 @@
 Installed from the ``msl_interfaces`` package (``ament_python_install_package``),
 so a robot that runs real drivers needs only the messages and this runtime, not
 the simulator. It depends on nothing but numpy, PyYAML, rclpy and the message
-packages; only :mod:`msl_runtime.ros_common` imports rclpy.
+packages; only :mod:`msl_runtime.ros_common`, :mod:`msl_runtime.container` and
+:mod:`msl_runtime.tools` (msl-topic, msl-node) import rclpy.
 
 Modules:
 

@@ -193,8 +193,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--record-args", default="",
                     help="extra arguments for msl-bag record, e.g. \"--compression zstd\"")
     ap.add_argument("--single-process", action="store_true",
-                    help="run the robot-side nodes (localization, scripted search agents, MDP "
-                         "agent) in one msl-container process with one executor")
+                    help="run the robot-side nodes (localization, search agents, MDP agent) in "
+                         "one msl-container process with one executor")
     ap.add_argument("--no-respawn", dest="respawn", action="store_false",
                     help="do not restart nodes that die (default: restart them)")
     ap.add_argument("--no-watch", dest="watch", action="store_false",

@@ -2,11 +2,8 @@
 
 Thin shell around :class:`~msl_sim.batch.BatchSim` (one world), the lockstep gate
 (:mod:`msl_sim.lockstep`), the message builder (:mod:`msl_sim.sim_messages`) and the
-referee. Lockstep and realtime stepping, and the lags with which reports and
-confirmations take effect: docs/ARCHITECTURE.md "Time and stepping".
-
-Run: ``msl-sim --ros-args -p scenario:=walls_30x20 -p perfect_localization:=true``
-"""
+referee; stepping and lags: docs/ARCHITECTURE.md "Time and stepping". Run:
+``msl-sim --ros-args -p scenario:=walls_30x20 -p perfect_localization:=true``"""
 from __future__ import annotations
 
 import math
@@ -80,6 +77,7 @@ class SimNode(Node):
                                m.max_time)
         self.reports: StampedEvents[SourceReport] = StampedEvents(C.REPORT_LAG_S)
         self.decisions: StampedEvents[SourceReport] = StampedEvents(C.CONFIRM_LAG_S)
+        self.poses: StampedEvents[tuple] = StampedEvents(C.REPORT_LAG_S)  # scored once due
         self.msgs = SimMessages(self.world, self.robots, self.cfg.perfect_localization)
         self.tick = 0
         self.state = MissionStatus.STATE_WAITING
@@ -160,9 +158,9 @@ class SimNode(Node):
     def _on_pose(self, r: int, msg: PoseWithCovarianceStamped) -> None:
         truth = self.truth_by_stamp.get(stamp_ns(msg.header.stamp))
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
-        if truth is None or not (math.isfinite(x) and math.isfinite(y)):
-            return
-        self.referee.on_pose_estimate(self.robots[r], (x, y), (truth[r, 0], truth[r, 1]))
+        if truth is not None and math.isfinite(x) and math.isfinite(y):  # arrival order and
+            self.poses.offer(from_time_msg(msg.header.stamp),  # the last ticks do not matter
+                             (self.robots[r], (x, y), (truth[r, 0], truth[r, 1])))
 
     def _on_source(self, events: StampedEvents[SourceReport], msg: SourceReport) -> None:
         """Reports, confirmations and rejections wait in ``events`` until their lag passed."""
@@ -179,7 +177,9 @@ class SimNode(Node):
                 " s arrived after its lag: this run is not reproducible")
 
     def _apply_due_events(self, t_s: float) -> None:
-        """Score the reports due at ``t_s``; apply due confirmations and rejections."""
+        """Score the reports and pose estimates due at ``t_s``; apply due decisions."""
+        for _, (name, est, truth) in self.poses.due(t_s):
+            self.referee.on_pose_estimate(name, est, truth)
         for stamp, msg in self.reports.due(t_s):
             self.referee.on_report(msg.robot, msg.position.x, msg.position.y, stamp)
         for stamp, msg in self.decisions.due(t_s):

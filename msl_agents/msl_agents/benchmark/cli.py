@@ -27,10 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from msl_agents.benchmark import plots, report, stats
-from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
-from msl_agents.benchmark.detectors import DETECTORS
 from msl_agents.benchmark.jobs import Job, run_job
 from msl_agents.search import registry
+from msl_agents.search.detectors import DEFAULT as DEFAULT_DETECTOR
+from msl_agents.search.detectors import DETECTORS
 from msl_runtime.errors import EXIT_INVALID_INPUT, ConfigError
 
 SCALING_TEAMS = (1, 2, 4, 8)

@@ -18,8 +18,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
 from msl_agents.benchmark.runner import MissionBatch, with_team
+from msl_agents.search.detectors import DEFAULT as DEFAULT_DETECTOR
 
 
 @dataclass(frozen=True)

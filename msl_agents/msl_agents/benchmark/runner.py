@@ -41,9 +41,6 @@ from typing import Any
 
 import numpy as np
 
-from msl_agents.benchmark.detectors import DEFAULT as DEFAULT_DETECTOR
-from msl_agents.benchmark.detectors import make_detector
-from msl_agents.benchmark.lagged import TeamCoverage, stamp_s
 from msl_agents.search import registry
 from msl_agents.search.base import (
     Detection,
@@ -54,6 +51,9 @@ from msl_agents.search.base import (
     SearchStrategy,
     SourceDetector,
 )
+from msl_agents.search.detectors import DEFAULT as DEFAULT_DETECTOR
+from msl_agents.search.detectors import make_detector
+from msl_agents.search.lagged import TeamCoverage, stamp_s
 from msl_planner.agent_core import AgentConfig, MdpAgentCore, Target
 from msl_runtime import contract as C
 
@@ -99,7 +99,7 @@ class MissionBatch:
         seed: mission seed: the simulator Generator is ``default_rng(seed)``, the
             agents' ``default_rng([seed, stream])``.
         localization: ``perfect`` (pose = ground truth) or ``pf`` (particle filters).
-        detector: name for :func:`msl_agents.benchmark.detectors.make_detector`, or a
+        detector: name for :func:`msl_agents.search.detectors.make_detector`, or a
             callable returning a fresh :class:`SourceDetector` (one per group).
         max_ticks: stop after this many ticks (0: the scenario's max_time).
     """
@@ -135,6 +135,7 @@ class MissionBatch:
                                 C.COVERAGE_LAG_S, C.COVERAGE_PERIOD_S)
         Q = StampedEvents
         self.reports: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the simulator's
+        self.poses: Q[tuple] = Q(C.REPORT_LAG_S)  # pose estimates, scored once due (as msl-sim)
         self.mdp_inbox: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the MDP agents'
         self.seen_reports: Q[tuple[int, float, float]] = Q(C.REPORT_LAG_S)  # search agents'
         self.decisions: Q[tuple[int, str, float, float]] = Q(C.CONFIRM_LAG_S)  # the sim's
@@ -208,8 +209,8 @@ class MissionBatch:
         else:
             pose, self.fresh = self.loc.update(t, self.sim.odom, beac, ~self.done)
             for w, r in zip(*np.nonzero(self.fresh), strict=True):
-                self.referees[w].on_pose_estimate(self.names[r], (pose[w, r, 0], pose[w, r, 1]),
-                                                  (self.sim.pose[w, r, 0], self.sim.pose[w, r, 1]))
+                self.poses.offer(t, (int(w), self.names[r], (pose[w, r, 0], pose[w, r, 1]),
+                                     (self.sim.pose[w, r, 0], self.sim.pose[w, r, 1])))
         pose[..., 2] = _yaw_via_quaternion(pose[..., 2])
         return grad, pose
 
@@ -322,6 +323,9 @@ class MissionBatch:
         for stamp, (w, d) in self.reports.due(t):
             if not self.done[w]:
                 self.referees[w].on_report(self.names[d.robot], d.x, d.y, stamp)
+        for _, (w, name, est, truth) in self.poses.due(t):
+            if not self.done[w]:
+                self.referees[w].on_pose_estimate(name, est, truth)
         for stamp, (w, kind, x, y) in self.decisions.due(t):
             if self.done[w]:
                 continue

@@ -178,7 +178,7 @@ def make_detector(cfg: SearchAgentConfig) -> SourceDetector:
     """The source detector the parameters select (not reset yet)."""
     if cfg.detector == "peak":
         # the headless runner's baseline detector (bench), so both score alike
-        from msl_agents.benchmark.detectors import PeakSourceDetector
+        from msl_agents.search.detectors import PeakSourceDetector
 
         return PeakSourceDetector(cfg.peak_threshold, cfg.peak_drop, cfg.peak_separation)
     return PeakFitDetector(detector_config(cfg))

@@ -26,7 +26,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from msl_agents.benchmark.lagged import Lagged
 from msl_agents.coverage import CoverageCopy
 from msl_agents.search.base import (
     Detection,
@@ -37,6 +36,7 @@ from msl_agents.search.base import (
     SearchStrategy,
     SourceDetector,
 )
+from msl_agents.search.lagged import Lagged
 from msl_runtime import contract as C
 from msl_runtime.grid import GridMap
 

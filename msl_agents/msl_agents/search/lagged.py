@@ -81,9 +81,9 @@ class TeamCoverage:
         self.period_s = period_s
         self.last_pub = np.full((n_worlds, n_robots), -math.inf)
         self.changed = np.zeros((n_worlds, n_robots), dtype=bool)
-        from msl_sim.lockstep import StampedEvents
-
-        self._inbox: StampedEvents[tuple[np.ndarray, np.ndarray]] = StampedEvents(lag_s)
+        # the simulator's StampedEvents releases the same events (tested); Lagged keeps
+        # this module free of simulator imports
+        self._inbox: Lagged[tuple[np.ndarray, np.ndarray]] = Lagged(lag_s)
 
     def merge_due(self, t: float) -> None:
         """Merge every published copy due at ``t`` into all robots of its world."""
