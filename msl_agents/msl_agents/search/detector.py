@@ -224,12 +224,13 @@ class PeakFitDetector(SourceDetector):
             strong = (top >= c.min_peak) & (obs.center >= c.near_top * top - 3.0 * self.noise)
         strong &= obs.active & np.all(np.isfinite(pose[..., :2]), axis=-1)
         strong &= ~self._near_known(obs, pose[..., :2])
-        # fit every fit_every-th tick per robot (staggered over robots); skipped robots
-        # keep their streak
-        tick = self.tick
+        # fit every fit_every-th tick per robot (staggered over the team by the robot's
+        # team index and the sim tick, so one robot per process fits on the same ticks
+        # as a batched run); skipped robots keep their streak
         self.tick += 1
-        stagger = (np.arange(strong.shape[0])[:, None] + np.arange(strong.shape[1])[None, :]
-                   + tick) % c.fit_every == 0
+        k_t = round(obs.t / self.env.limits.dt)
+        stagger = np.broadcast_to(
+            (np.asarray(self.env.team_index)[None, :] + k_t) % c.fit_every == 0, strong.shape)
         fit_now = strong & stagger
         wi, ri = np.nonzero(fit_now)
         evidence = ~strong | ~stagger  # True = no reason to break the streak this tick
