@@ -54,6 +54,14 @@ def test_output_mapping_switches_thrust_and_scales_yaw() -> None:
     assert np.allclose(cmd, [[0.5, 0.0], [1.5, 1.0], [1.5, -1.0]])
 
 
+def test_turn_slowdown_mapping_slows_down_in_sharp_turns_only() -> None:
+    out = np.array([[0.9, 0.5], [0.9, 1.0], [0.2, 0.0], [0.2, 0.75]])
+    cmd = outputs_to_command(out, 0.5, 1.5, 1.0, "turn_slowdown")
+    assert np.allclose(cmd, [[1.5, 0.0], [0.15, 1.0], [0.05, -1.0], [0.5 * 0.55, 0.5]])
+    with pytest.raises(ValueError, match="unknown output mapping"):
+        outputs_to_command(out, 0.5, 1.5, 1.0, "nope")
+
+
 def test_concentration_scaling_is_monotone_and_floored() -> None:
     c = np.array([0.0, 0.02, 0.03, 0.1, 0.5, 1.0, 3.0, np.nan])
     s = conc_scale(c, noise_std=0.01)  # floor 0.03
@@ -170,6 +178,9 @@ def test_policy_file_round_trips(tmp_path) -> None:
         (lambda d: d["architecture"].update(inputs=5), "architecture.inputs"),
         (lambda d: d.update(format="other"), "format"),
         (lambda d: d.pop("architecture"), "architecture"),
+        (lambda d: d.update(format_version=3), "format_version"),
+        (lambda d: d["output_mapping"].update(name="reverse"), "output_mapping.name"),
+        (lambda d: d.pop("output_mapping"), "output_mapping"),
     ],
 )
 def test_bad_policy_documents_name_the_field(edit, field) -> None:
@@ -178,6 +189,17 @@ def test_bad_policy_documents_name_the_field(edit, field) -> None:
     with pytest.raises(PolicyError) as err:
         parse_policy(json.loads(json.dumps(doc)), "p.json")
     assert err.value.field == field
+
+
+def test_format_1_policy_files_still_load_with_the_thrust2_fixed_mapping() -> None:
+    doc = _policy().to_json()
+    doc.update(format_version=1, output_mapping="thrust: o0 > 0.5 -> thrust2 else thrust1; "
+               "yaw: (2*o1 - 1)*max_omega")
+    pol = parse_policy(json.loads(json.dumps(doc)), "old.json")
+    assert pol.output_mapping == "thrust2_fixed"
+    new = _policy()
+    new.output_mapping = "turn_slowdown"
+    assert parse_policy(json.loads(json.dumps(new.to_json()))).output_mapping == "turn_slowdown"
 
 
 def test_unreadable_policy_file_is_a_policy_error(tmp_path) -> None:

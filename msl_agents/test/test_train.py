@@ -69,6 +69,8 @@ def test_policy_file_records_config_seed_objectives_and_version(tmp_path) -> Non
     assert pol.training["seed"] == TINY.seed and pol.training["population"] == 4
     assert set(pol.objectives) == {"homing", "exploration"}
     assert pol.selection["rule"].startswith("best validation score")
+    assert pol.output_mapping == TINY.output_mapping
+    assert pol.training["imitation_samples"] > 0
     assert pol.project_version
     for name in ("front.csv", "pareto.png", "fitness.csv", "fitness.md", "summary.json"):
         assert (tmp_path / name).is_file()

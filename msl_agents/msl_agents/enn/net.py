@@ -12,7 +12,10 @@ stores), ``D = F·H + H + H·O + O``::
 
 so ``hidden = sigmoid(x @ W1 + b1)``, ``out = sigmoid(hidden @ W2 + b2)``.
 
-Output mapping (:func:`outputs_to_command`, documented in docs/agents.md):
+Output mappings (:func:`outputs_to_command`, versioned by name in the policy
+file, documented in docs/agents.md):
+
+``thrust2_fixed`` (the first round's, policy format 1):
 
 * output 0 drives the thrust (§5.3.3): thrust 2 (3 × thrust 1) when it is
   above 0.5, else thrust 1; the robot always moves forward, as the thesis's
@@ -21,6 +24,12 @@ Output mapping (:func:`outputs_to_command`, documented in docs/agents.md):
   one turn step (0.1 rad per 0.1 s tick) either way. The thesis turns by
   exactly ±0.1 rad; a continuous turn keeps the same limit and lets the
   network steer smoothly (straight ahead at o1 = 0.5).
+
+``turn_slowdown`` (policy format 2): the same thrust choice and yaw, but the
+forward speed drops with the turn, ``v = thrust · (1 − 0.9·|2·o1 − 1|)``, so
+a full-lock turn at thrust 1 has a radius of about 0.05 m (thrust 1 /
+max_omega · 0.1) instead of 0.5 m: the robot can take a 1-cell corridor's
+corner or a doorway, and it still never stops or reverses.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Arch", "forward", "outputs_to_command", "sigmoid"]
+__all__ = ["OUTPUT_MAPPINGS", "Arch", "forward", "outputs_to_command", "sigmoid"]
 
 
 @dataclass(frozen=True)
@@ -111,13 +120,29 @@ def forward(arch: Arch, weights: np.ndarray, x: np.ndarray) -> np.ndarray:
     return out[0] if single else out
 
 
+#: Output mappings by name (policy files name theirs); see the module doc.
+OUTPUT_MAPPINGS: dict[str, str] = {
+    "thrust2_fixed": "thrust: o0 > 0.5 -> thrust2 else thrust1; yaw: (2*o1 - 1)*max_omega",
+    "turn_slowdown": "thrust: o0 > 0.5 -> thrust2 else thrust1, times (1 - 0.9*|2*o1 - 1|); "
+                     "yaw: (2*o1 - 1)*max_omega",
+}
+TURN_SLOWDOWN = 0.9
+
+
 def outputs_to_command(
-    out: np.ndarray, thrust1: float, thrust2: float, max_omega: float
+    out: np.ndarray, thrust1: float, thrust2: float, max_omega: float,
+    mapping: str = "thrust2_fixed",
 ) -> np.ndarray:
     """Map outputs ``(..., 2)`` in (0, 1) to commands ``(..., 2)``: v (m/s), ω (rad/s).
 
-    v = thrust2 if out[..., 0] > 0.5 else thrust1; ω = (2·out[..., 1] − 1)·max_omega.
+    ``thrust2_fixed``: v = thrust2 if out[..., 0] > 0.5 else thrust1;
+    ``turn_slowdown``: that v times (1 − 0.9·|u|); both ω = u·max_omega with
+    u = 2·out[..., 1] − 1.
     """
+    if mapping not in OUTPUT_MAPPINGS:
+        raise ValueError(f"unknown output mapping {mapping!r}; known: {', '.join(OUTPUT_MAPPINGS)}")
+    u = 2.0 * out[..., 1] - 1.0
     v = np.where(out[..., 0] > 0.5, thrust2, thrust1)
-    omega = (2.0 * out[..., 1] - 1.0) * max_omega
-    return np.stack([v, omega], axis=-1)
+    if mapping == "turn_slowdown":
+        v = v * (1.0 - TURN_SLOWDOWN * np.abs(u))
+    return np.stack([v, u * max_omega], axis=-1)

@@ -1,20 +1,25 @@
-"""The ENN policy file: one trained network as JSON (format ``msl-enn-policy`` v1).
+"""The ENN policy file: one trained network as JSON (format ``msl-enn-policy`` v2).
 
 ::
 
     {
-      "format": "msl-enn-policy", "format_version": 1,
+      "format": "msl-enn-policy", "format_version": 2,
       "architecture": {"inputs": F, "hidden": 20, "outputs": 2, "activation": "sigmoid",
                        "weight_bound": 1.0,
                        "layout": "W1[inputs][hidden], b1[hidden], W2[hidden][outputs], ..."},
       "input_spec": {"name": "frontier", "version": 1, "features": [...]},
-      "output_mapping": "thrust: o0 > 0.5 -> thrust2 else thrust1; yaw: (2*o1 - 1)*max_omega",
+      "output_mapping": {"name": "turn_slowdown", "description": "..."},
       "weights": [D numbers],
       "objectives": {"homing": ..., "exploration": ...},      # training values (higher = better)
       "selection": {...},                                      # how this member was picked
       "training": {...},                                       # msl-train config, seed, ...
       "project_version": "0.1.0"
     }
+
+Format 1 (the first round's files) had a description string as
+``output_mapping`` and always meant the ``thrust2_fixed`` mapping; such files
+still load (as ``thrust2_fixed``). Format 2 names the mapping
+(:data:`msl_agents.enn.net.OUTPUT_MAPPINGS`); an unknown name is refused.
 
 :func:`load_policy` validates everything a node needs and raises
 :class:`PolicyError` (a :class:`~msl_runtime.errors.ConfigError`, exit code 2)
@@ -32,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from msl_agents.enn.inputs import InputSpec, get_spec
-from msl_agents.enn.net import Arch
+from msl_agents.enn.net import OUTPUT_MAPPINGS, Arch
 from msl_runtime.errors import ConfigError
 
 __all__ = [
@@ -48,8 +53,8 @@ __all__ = [
 ]
 
 FORMAT = "msl-enn-policy"
-FORMAT_VERSION = 1
-OUTPUT_MAPPING = "thrust: o0 > 0.5 -> thrust2 else thrust1; yaw: (2*o1 - 1)*max_omega"
+FORMAT_VERSION = 2
+READABLE_FORMAT_VERSIONS = (1, 2)
 LAYOUT = "W1[inputs][hidden], b1[hidden], W2[hidden][outputs], b2[outputs]"
 DEFAULT_POLICY = "enn_default.json"
 
@@ -69,6 +74,7 @@ class Policy:
     selection: dict[str, Any] = field(default_factory=dict)
     training: dict[str, Any] = field(default_factory=dict)
     project_version: str = ""
+    output_mapping: str = "thrust2_fixed"  # a key of OUTPUT_MAPPINGS
 
     def to_json(self) -> dict[str, Any]:
         """The JSON document (module doc)."""
@@ -85,7 +91,8 @@ class Policy:
             },
             "input_spec": {"name": self.spec.name, "version": self.spec.version,
                            "features": list(self.spec.features)},
-            "output_mapping": OUTPUT_MAPPING,
+            "output_mapping": {"name": self.output_mapping,
+                               "description": OUTPUT_MAPPINGS[self.output_mapping]},
             "weights": [float(v) for v in self.weights],
             "objectives": {k: float(v) for k, v in self.objectives.items()},
             "selection": self.selection,
@@ -132,9 +139,18 @@ def parse_policy(doc: Any, origin: str = "") -> Policy:
         raise PolicyError("(root)", "a policy file must be a JSON object", origin)
     if doc.get("format") != FORMAT:
         raise PolicyError("format", f"must be {FORMAT!r}, got {doc.get('format')!r}", origin)
-    if doc.get("format_version") != FORMAT_VERSION:
-        raise PolicyError("format_version", f"must be {FORMAT_VERSION}, got "
-                          f"{doc.get('format_version')!r}", origin)
+    fv = doc.get("format_version")
+    if isinstance(fv, bool) or fv not in READABLE_FORMAT_VERSIONS:
+        raise PolicyError("format_version", f"must be one of {READABLE_FORMAT_VERSIONS}, got "
+                          f"{fv!r}", origin)
+    mapping = "thrust2_fixed"
+    if fv >= 2:
+        om = _get(doc, "output_mapping", "", origin)
+        name = _get(om, "name", "output_mapping.", origin)
+        if name not in OUTPUT_MAPPINGS:
+            raise PolicyError("output_mapping.name", f"unknown mapping {name!r}; known: "
+                              f"{', '.join(OUTPUT_MAPPINGS)}", origin)
+        mapping = name
     a = _get(doc, "architecture", "", origin)
     n_in = _int(_get(a, "inputs", "architecture.", origin), "architecture.inputs", origin)
     n_h = _int(_get(a, "hidden", "architecture.", origin), "architecture.hidden", origin)
@@ -174,6 +190,7 @@ def parse_policy(doc: Any, origin: str = "") -> Policy:
         selection=dict(doc.get("selection") or {}),
         training=dict(doc.get("training") or {}),
         project_version=str(doc.get("project_version", "")),
+        output_mapping=mapping,
     )
 
 

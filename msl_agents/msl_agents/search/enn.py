@@ -90,5 +90,6 @@ class EnnStrategy(SearchStrategy):
         p = self.weights.shape[0]
         out = forward(self.arch, self.weights, x.reshape(p, w // p, r, f)).reshape(w, r, -1)
         lim = self.env.limits
-        cmd = outputs_to_command(out, lim.thrust1, lim.thrust2, lim.max_omega)
+        cmd = outputs_to_command(out, lim.thrust1, lim.thrust2, lim.max_omega,
+                                 self.policy.output_mapping)
         return np.where(obs.active[..., None], cmd, 0.0)

@@ -43,6 +43,7 @@ class TaskSpec:
     stop_when_done: bool = False
     n_robots: int = 0  # 0: the scenario's search agents
     pool: str = "train"
+    output_mapping: str = "thrust2_fixed"
 
 
 @lru_cache(maxsize=16)
@@ -69,7 +70,7 @@ def evaluate_task(task: TaskSpec, weights: np.ndarray) -> dict[str, np.ndarray]:
     spec = get_spec(task.spec)
     arch = Arch(spec.n_inputs, task.n_hidden)
     w = np.asarray(weights, dtype=float)
-    pol = Policy(arch, spec, w[0])
+    pol = Policy(arch, spec, w[0], output_mapping=task.output_mapping)
     n_robots = task.n_robots or world.scenario.robots.search_agents
     episode = min(task.episode_s, world.scenario.mission.max_time)
     n_ticks = round(episode / world.dt)

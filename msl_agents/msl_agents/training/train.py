@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from msl_agents.enn.inputs import INPUT_SPECS, get_spec
-from msl_agents.enn.net import Arch
+from msl_agents.enn.net import OUTPUT_MAPPINGS, Arch
 from msl_agents.enn.policy import Policy, project_version, save_policy, source_policy_path
 from msl_agents.optim import Problem, SBXPolynomial
 from msl_agents.optim.nsga2 import non_dominated_sort
@@ -58,6 +58,7 @@ from msl_runtime.errors import EXIT_INVALID_INPUT
 __all__ = ["TrainConfig", "main", "select_member", "train"]
 
 VALIDATION_STREAM = 0
+IMITATION_STREAM = 20_000
 
 
 @dataclass(frozen=True)
@@ -68,13 +69,17 @@ class TrainConfig:
     inputs: str = "frontier"
     hidden: int = 20
     population: int = 24
-    generations: int = 16
+    generations: int = 12
     worlds: int = 3  # fresh training worlds per generation
     episode: float = 100.0  # s, cap on each training episode (dt 0.2 s worlds: 500 ticks)
     validation: int = 8  # held-out validation worlds for picking the deployed member
     validation_episode: float = 200.0  # s, cap (the world's max_time if smaller)
     variation: str = "sbx"  # sbx | hybrid
     family: str | None = None  # None: every family
+    output_mapping: str = "turn_slowdown"  # msl_agents.enn.net.OUTPUT_MAPPINGS
+    imitation_worlds: int = 4  # training-stream worlds to fit the teacher on (0: no seeding)
+    imitation_share: float = 0.5  # share of the initial population seeded by imitation
+    imitation_episode: float = 150.0  # s, cap on each recording episode
 
     def validate(self) -> None:
         """Raise ValueError naming the first bad field."""
@@ -90,10 +95,16 @@ class TrainConfig:
             raise ValueError(f"population: must be even, got {self.population}")
         if not self.episode > 0 or not self.validation_episode > 0:
             raise ValueError("episode: must be > 0")
+        if self.output_mapping not in OUTPUT_MAPPINGS:
+            raise ValueError(f"output_mapping: unknown mapping {self.output_mapping!r}")
+        if self.imitation_worlds < 0 or not 0.0 < self.imitation_share <= 1.0:
+            raise ValueError("imitation_worlds: must be >= 0 and imitation_share in (0, 1]")
+        if self.imitation_worlds and self.inputs != "frontier":
+            raise ValueError("imitation_worlds: imitation seeding needs --inputs frontier")
 
 
 QUICK = TrainConfig(population=8, generations=2, worlds=1, episode=15.0, validation=1,
-                    validation_episode=20.0)
+                    validation_episode=20.0, imitation_worlds=1, imitation_episode=15.0)
 
 
 def _hash(x: np.ndarray) -> str:
@@ -108,7 +119,8 @@ def _evaluate(ex: Executor, tasks: list[TaskSpec], x: np.ndarray) -> list[dict[s
 def _generation_tasks(cfg: TrainConfig, call: int) -> list[TaskSpec]:
     return [
         TaskSpec(world_seed(cfg.seed, 1 + call, k), cfg.family, cfg.inputs, cfg.hidden,
-                 cfg.episode, world_seed(cfg.seed, 10_000 + call, k))
+                 cfg.episode, world_seed(cfg.seed, 10_000 + call, k),
+                 output_mapping=cfg.output_mapping)
         for k in range(cfg.worlds)
     ]
 
@@ -186,6 +198,23 @@ class _Checkpoint:
         tmp.replace(self.path)
 
 
+def _imitation_seed(cfg: TrainConfig, arch: Arch, spec: Any) -> tuple[np.ndarray | None,
+                                                                      dict[str, float]]:
+    """NSGA-II's initial points from imitation (:mod:`.imitation`), or (None, {})."""
+    if not cfg.imitation_worlds:
+        return None, {}
+    from msl_agents.training.evaluation import world_for
+    from msl_agents.training.imitation import imitation_population
+
+    worlds = [world_for(world_seed(cfg.seed, IMITATION_STREAM, k), cfg.family)
+              for k in range(cfg.imitation_worlds)]
+    n = max(1, round(cfg.imitation_share * cfg.population))
+    pol = Policy(arch, spec, np.zeros(arch.n_params), output_mapping=cfg.output_mapping)
+    pts, st = imitation_population(pol, worlds, cfg.imitation_episode, n,
+                                   np.random.default_rng([cfg.seed, IMITATION_STREAM]))
+    return pts, {"imitation_samples": st["samples"], "imitation_loss": st["loss"]}
+
+
 def _make_executor(workers: int, scheduler: str | None) -> tuple[Executor, Any]:
     if scheduler:
         from distributed import Client
@@ -213,7 +242,8 @@ def train(
     problem = Problem(lambda x: np.zeros((x.shape[0], 2)), -np.ones(d) * arch.bound,
                       np.ones(d) * arch.bound, n_obj=2, name="enn")
     variation = HybridVariation() if cfg.variation == "hybrid" else SBXPolynomial()
-    alg = ReevalNSGA2(pop_size=cfg.population, variation=variation)
+    initial, imitation = _imitation_seed(cfg, arch, spec)
+    alg = ReevalNSGA2(pop_size=cfg.population, variation=variation, initial=initial)
     alg.setup(problem, np.random.default_rng(cfg.seed))
     ck = _Checkpoint(out / "checkpoint.npz", cfg)
     replayed = 0
@@ -284,7 +314,7 @@ def train(
         vtasks = [
             TaskSpec(world_seed(cfg.seed, VALIDATION_STREAM, k), cfg.family, cfg.inputs,
                      cfg.hidden, cfg.validation_episode, world_seed(cfg.seed, 99, k),
-                     stop_when_done=True, pool="validation")
+                     stop_when_done=True, pool="validation", output_mapping=cfg.output_mapping)
             for k in range(cfg.validation)
         ]
         vres = _evaluate(executor, vtasks, px)
@@ -303,6 +333,7 @@ def train(
     policy = Policy(
         arch=arch,
         spec=spec,
+        output_mapping=cfg.output_mapping,
         weights=px[pick],
         objectives={"homing": float(-pf[pick, 0]), "exploration": float(-pf[pick, 1])},
         selection={
@@ -315,7 +346,7 @@ def train(
             "validation_found_fraction": float(v_ff[pick]),
             "validation_precision": float(v_true[pick] / max(v_rep[pick], 1.0)),
         },
-        training={**asdict(cfg), "evaluations": int(alg.n_evals),
+        training={**asdict(cfg), "evaluations": int(alg.n_evals), **imitation,
                   "generations_done": int(alg.info.get("generations", 0))},
         project_version=project_version(),
     )
@@ -394,6 +425,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--validation", type=int, default=None, help=f"default {d.validation}")
     p.add_argument("--variation", default=d.variation, choices=("sbx", "hybrid"))
     p.add_argument("--family", default=None, help="train on one world family only")
+    p.add_argument("--output-mapping", default=d.output_mapping, choices=sorted(OUTPUT_MAPPINGS),
+                   help=f"network outputs -> (v, omega) (default {d.output_mapping})")
+    p.add_argument("--imitation-worlds", type=int, default=None,
+                   help="seed part of the initial population by imitation of the frontier "
+                        f"teacher fitted on this many training worlds (0: off; default "
+                        f"{d.imitation_worlds})")
     p.add_argument("--quick", action="store_true",
                    help="tiny configuration for tests (well under 60 s)")
     p.add_argument("--workers", type=int, default=2, help="local worker processes")
@@ -410,9 +447,13 @@ def config_from_args(a: argparse.Namespace) -> TrainConfig:
     """The :class:`TrainConfig` an argument namespace asks for."""
     base = QUICK if a.quick else TrainConfig()
     over = {k: getattr(a, k) for k in ("population", "generations", "worlds", "episode",
-                                       "validation") if getattr(a, k) is not None}
+                                       "validation", "imitation_worlds")
+            if getattr(a, k) is not None}
+    if a.inputs != "frontier" and a.imitation_worlds is None:
+        over["imitation_worlds"] = 0  # the teacher is written in the frontier spec's inputs
     return replace(base, seed=a.seed, inputs=a.inputs, hidden=a.hidden,
-                   variation=a.variation, family=a.family, **over)
+                   variation=a.variation, family=a.family, output_mapping=a.output_mapping,
+                   **over)
 
 
 def main(argv: list[str] | None = None) -> int:
