@@ -26,6 +26,9 @@ and the teacher's on recorded inputs, by bounded L-BFGS-B (weights stay in
 [−bound, bound]); recorded with the teacher driving, then ``dagger`` rounds
 with the fitted network driving and the teacher labelling the states it
 visits (DAgger, Ross, Gordon & Bagnell 2011), on training-stream worlds only.
+(Adding copies of the samples with the progress input at −1, so that the rare
+escape is fitted too, made the fit worse: 10/60 shipped missions for the fit
+alone; not used.)
 :func:`imitation_population` returns the fitted weights plus perturbed
 copies as NSGA-II's initial points; evolution then works on the two
 objectives as usual.

@@ -235,6 +235,7 @@ def train(
 ) -> dict[str, Any]:
     """Run a training (module doc); returns a summary dict (also in ``out/summary.json``)."""
     cfg.validate()
+    t0 = time.perf_counter()  # wall time of the whole run (imitation seeding included)
     out.mkdir(parents=True, exist_ok=True)
     spec = get_spec(cfg.inputs)
     arch = Arch(spec.n_inputs, cfg.hidden)
@@ -267,7 +268,6 @@ def train(
 
         bar = tqdm(total=total_calls, initial=replayed, desc="msl-train", unit="gen",
                    file=sys.stderr)
-    t0 = time.perf_counter()
     n_evals = 0
     try:
         for call in range(replayed, total_calls):
