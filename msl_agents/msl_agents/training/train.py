@@ -2,8 +2,11 @@
 
     msl-train [--out DIR] [--seed N] [--inputs frontier|thesis5] [--quick]
               [--population N] [--generations N] [--worlds N] [--episode S]
-              [--variation sbx|hybrid] [--workers N] [--scheduler ADDRESS]
-              [--no-resume] [--install]
+              [--variation sbx|hybrid] [--output-mapping NAME] [--imitation-worlds N]
+              [--workers N] [--scheduler ADDRESS] [--no-resume] [--install]
+
+Unless ``--imitation-worlds 0``, half of the initial population is seeded by
+imitation of a frontier-following teacher (:mod:`.imitation`).
 
 Each generation g draws ``--worlds`` fresh worlds (:mod:`.worlds`, stream
 1 + g of the run seed), evaluates the current population *and* its offspring
