@@ -161,7 +161,7 @@ def run_lockstep(gate: LockstepGate, executor: object, publish: Callable[[], Non
     them), ``advance()`` steps the world."""
 
     def spin(t: float) -> None:
-        executor.spin_once(timeout_sec=t)
+        executor.spin_once(timeout_sec=min(t, 0.1))  # SIGTERM answered within 0.1 s
 
     first = True
     while ok():
