@@ -33,7 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", action="append", default=[], metavar="NAME=PATH")
     ap.add_argument("--scenarios", default="default_mission,fig515_geodesic,maze_three,"
                     "open_two_gaussian,tide_world,walls_30x20")
-    ap.add_argument("--families", default=None, help="generated families (default: all)")
+    ap.add_argument("--families", default=None,
+                    help="generated families (default: all; '' for none)")
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--family-seeds", type=int, default=3)
     ap.add_argument("--baselines", default="lawnmower")
@@ -53,7 +54,8 @@ def main(argv: list[str] | None = None) -> int:
         registry.STRATEGIES[name] = registry.STRATEGIES["enn"]
         kwargs[name] = {"policy": load_policy(path)}
     strategies = (*(s for s in a.baselines.split(",") if s), "enn", *kwargs)
-    families = [f for f in (a.families or ",".join(FAMILIES)).split(",") if f]
+    fams = ",".join(FAMILIES) if a.families is None else a.families
+    families = [f for f in fams.split(",") if f]
     jobs = [Job((s,), path=p, seed=0, n_worlds=a.seeds, strategy_kwargs=kwargs)
             for p in a.scenarios.split(",") if p for s in strategies]
     jobs += [Job(strategies, family=f, seed=k, strategy_kwargs=kwargs)
