@@ -72,7 +72,8 @@ def _replay(launch, ros, bag: Path, *play_args: str) -> dict[int, tuple]:
                                   lambda m: got.__setitem__(_stamp(m), _pose_key(m)),
                                   QoSProfile(depth=1000))
     loc = launch(["localization-node", "--ros-args", "-p", "robots:=[agent_0]",
-                  "-p", "use_sim_time:=true", "-p", "sensor_qos:=reliable"],
+                  "-p", "use_sim_time:=true", "-p", "sensor_qos:=reliable",
+                  "-p", "odom_wait:=5.0"],  # a reading waits for its odometry (loaded machine)
                  name="replay_localization")
     assert spin_until(ros, lambda: ros.count_publishers("/agent_0/pose") > 0, 60), loc.output()
     play = launch(["msl-bag", "play", str(bag), "--topics", *RECIPE_TOPICS, "-r", "2",
@@ -128,6 +129,9 @@ def test_replayed_localization_answers_every_reading_with_the_live_pose(launch, 
 
     lagging = tmp_path / "lagging"
     assert _lagging_copy(bag, lagging) < TICKS / 20  # bursts of >= 20 readings
-    bursts = _replay(launch, ros, lagging, "--message-order", "received")
+    # its first burst (the map and 3.5 s of readings at one log time) is published at
+    # once: --delay gives the node's side of discovery time to complete (on a loaded
+    # machine 0.5 s after the match was not always enough)
+    bursts = _replay(launch, ros, lagging, "--message-order", "received", "--delay", "3")
     assert len(bursts) == TICKS, f"{len(bursts)} of {TICKS} readings answered"
     assert bursts == live

@@ -36,13 +36,15 @@ def test_sample_bag_is_small_and_rosbags_reads_every_message():
 @pytest.mark.slow
 def test_replaying_the_sample_bag_reproduces_its_topics_types_and_counts(launch, tmp_path):
     out = tmp_path / "replay"
-    rec = launch(["msl-bag", "record", "-o", str(out), "-x", EXCLUDE], name="rec")
+    # every particle cloud of the (already decimated) sample is kept
+    rec = launch(["msl-bag", "record", "-o", str(out), "-x", EXCLUDE, "--particles-every", "1"],
+                 name="rec")
     time.sleep(1.0)
     play = launch(["msl-bag", "play", str(SAMPLE), "--rate", "10",
                    "--wait-for-subscribers", "20"], name="play")
     assert play.proc.wait(timeout=120) == 0, play.output()[-2000:]
     time.sleep(1.0)
-    assert rec.stop() == 0
+    assert rec.stop(timeout=60) == 0
     recorded = {t: v for t, v in _counts(SAMPLE).items()
                 if t not in ("/rosout", "/parameter_events")}
     assert _counts(out) == recorded
