@@ -30,6 +30,11 @@ class ConfigError(MslError):
         where = f"{origin}: " if origin else ""
         super().__init__(f"{where}{field}: {message}")
 
+    def __reduce__(self) -> tuple:
+        # picklable with its three arguments, so an error raised in a worker process
+        # (msl-benchmark, msl-train) reaches the parent as itself, not as a broken pool
+        return (type(self), (self.field, self.message, self.origin))
+
 
 class ParameterError(ConfigError):
     """A node's parameters (or parameter file) are invalid."""
