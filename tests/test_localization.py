@@ -247,20 +247,23 @@ def test_initialpose_reinitialises_around_the_given_pose(launch, ros):
     pub_map = ros.create_publisher(OccupancyGrid, "/map", _qos(C.MAP.qos))
     loc = launch(["localization-node", "--ros-args", "-p", "robots:=[agent_0]",
                   "-p", "odom_wait:=0.0"], name="localization")
-    spin_until(ros, lambda: pub_i.get_subscription_count() > 0, timeout=30)
+    # every wait is asserted and generous: on a loaded machine each step may take seconds
+    assert spin_until(ros, lambda: pub_i.get_subscription_count() > 0
+                      and pub_b.get_subscription_count() > 0, timeout=90), loc.output()
     pub_map.publish(grid_to_msg(GridMap(np.zeros((8, 10), dtype=bool), 1.0)))
-    spin_until(ros, lambda: "filters (re)started" in loc.output(), timeout=10)
+    assert spin_until(ros, lambda: "filters (re)started" in loc.output(), timeout=60), \
+        loc.output()
     ip = PoseWithCovarianceStamped()
     ip.header.frame_id = "map"
     set_pose(ip.pose.pose, 2.0, 6.0, 1.0)  # zero covariance: the node's default applies
     pub_i.publish(ip)
-    spin_until(ros, lambda: "re-initialised" in loc.output(), timeout=10)
+    assert spin_until(ros, lambda: "re-initialised" in loc.output(), timeout=60), loc.output()
     # with beacon readings that carry almost no information (huge std), the
     # estimate stays where initialpose put it
     m = _beacons(_ranges(2.0, 6.0), 1.0)
     m.std = [50.0] * 4
     pub_b.publish(m)
-    assert spin_until(ros, lambda: bool(got), timeout=10), loc.output()
+    assert spin_until(ros, lambda: bool(got), timeout=60), loc.output()
     p = got[-1].pose
     assert math.dist((p.pose.position.x, p.pose.position.y), (2.0, 6.0)) < 0.5
     assert 0.05 < p.covariance[0] < 1.0  # ~ the default 0.25 m² (plus motion noise)
