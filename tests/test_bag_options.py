@@ -103,7 +103,8 @@ def test_play_filters_and_remaps_topics(launch, ros, tmp_path):
                                                     "/b/odom": 0, "/c": 0, "/replayed/b": 5}
 
 
-def _publish_for(ros, seconds: float, rate: float, with_clock: bool = True) -> int:
+def _publish_for(ros, seconds: float, rate: float, with_clock: bool = True,
+                 start: int = 0) -> int:
     """Publish /chatter and /agent_0/particles (and /clock at 10x speed) for ``seconds``.
 
     Waits for a subscriber on /chatter (and /agent_0/particles with the clock) first.
@@ -119,7 +120,7 @@ def _publish_for(ros, seconds: float, rate: float, with_clock: bool = True) -> i
     wanted = pubs[:2] if with_clock else pubs[:1]
     spin_until(ros, lambda: all(p.get_subscription_count() for p in wanted), 30)
     spin_until(ros, lambda: False, 0.5)  # the recorder's side of the match completes too
-    n = 0
+    n = start  # /chatter carries n, counted on from ``start``
     t0 = time.monotonic()
     while time.monotonic() - t0 < seconds:
         c = Clock()
@@ -161,12 +162,15 @@ def test_restarted_recorder_resumes_the_bag_in_its_next_file(launch, ros, tmp_pa
     def size() -> int:
         return first_file.stat().st_size if first_file.exists() else 0
 
-    _publish_for(ros, 0.2, 50, with_clock=False)  # the recorder is subscribed
-    s0 = size()
-    _publish_for(ros, 2.0, 50, with_clock=False)
+    s0 = size()  # nothing recorded yet (at most the file's header)
+    n = _publish_for(ros, 2.0, 50, with_clock=False)
     # kill only once a chunk with these messages is on disk (a loaded machine may
-    # flush late): what is lost is then "all but the last flush", whatever the load
+    # flush late; the first growth may be the schema and channel records alone):
+    # what is lost is then "all but the last flush", whatever the load
     assert spin_until(ros, lambda: size() > s0, 60), rec.output()[-2000:]
+    s1 = size()
+    _publish_for(ros, 1.0, 50, with_clock=False, start=n)
+    assert spin_until(ros, lambda: size() > s1, 60), rec.output()[-2000:]
     rec.proc.send_signal(signal.SIGKILL)
     rec.proc.wait(timeout=10)
     again = launch(["msl-bag", "record", "-o", str(bag), "/chatter", "--resume"],
