@@ -49,15 +49,15 @@ from msl_agents.training.worlds import HELDOUT_FAMILIES, TRAIN_FAMILIES, world_s
 __all__ = ["main", "run_one", "summarise", "wilson"]
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval for k successes in n trials."""
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """95 % Wilson score interval of k successes in n trials (0..1; (0, 1) for n = 0),
+    from ``scipy.stats.binomtest``."""
     if n == 0:
         return (0.0, 1.0)
-    p = k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, mid - half), min(1.0, mid + half))
+    from scipy.stats import binomtest
+
+    ci = binomtest(k, n).proportion_ci(0.95, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def _strategy(kind: str, arg: str) -> SearchStrategy:
