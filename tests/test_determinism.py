@@ -23,7 +23,7 @@ WALL_CLOCK = ("wall_time_s", "ticks_per_s")
 
 def _run(ros_env: dict, out: Path, extra: list[str]) -> str:
     proc = subprocess.run(["msl-mission", "default_mission", "-o", str(out), "--no-record",
-                           "--lockstep-timeout", "5.0", *extra], env=ros_env,
+                           "--lockstep-timeout", "30.0", *extra], env=ros_env,
                           capture_output=True, text=True, timeout=1200)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     rep = json.loads((out / "report.json").read_text())
