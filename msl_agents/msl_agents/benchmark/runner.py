@@ -291,12 +291,15 @@ class MissionBatch:
             else:
                 self.cores[w].receive_report(target)
         self._new_reports = []
-        for w in np.flatnonzero(~self.done & self.fresh[:, r]):
+        fresh_peers = self.fresh[:, :r].tolist()  # Python lists: no per-world numpy calls
+        pose_l = pose.tolist()
+        for w in np.flatnonzero(~self.done & self.fresh[:, r]).tolist():
+            core, pw = self.cores[w], pose_l[w]
             if not lagging:  # the search agents' poses, as msl-mission's peers:=[agent_..]
-                for p in np.flatnonzero(self.fresh[w, :r]):
-                    self.cores[w].set_peer(self.names[p], t, float(pose[w, p, 0]),
-                                           float(pose[w, p, 1]))
-            x, y, yaw = (float(v) for v in pose[w, r])
+                for p, f in enumerate(fresh_peers[w]):
+                    if f:
+                        core.set_peer(self.names[p], t, pw[p][0], pw[p][1])
+            x, y, yaw = pw[r]
             if lagging:
                 out = self.cores[w].step(x, y, yaw, t)
                 closed = [("confirmed", out.confirmed.x, out.confirmed.y)] \

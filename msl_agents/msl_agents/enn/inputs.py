@@ -154,6 +154,10 @@ class FrontierField:
                 side2 = pad[1 : 1 + self.rows, 1 - dc : 1 - dc + self.cols]  # (c - dc, r)
                 ok = ok & side1 & side2
             self._step_ok.append(ok)
+        self._step_ok_all = np.stack(self._step_ok)  # (8, rows, cols)
+        self._nb_dc = np.array([dc for dc, _ in _NB])[None, :]  # (1, 8)
+        self._nb_dr = np.array([dr for _, dr in _NB])[None, :]
+        self._nb_k = np.arange(len(_NB))[None, :]
 
     def distance(self, unvisited: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
         """``(B, rows, cols)`` int16 distance in cells (``_BIG`` = none within range).
@@ -204,17 +208,15 @@ class FrontierField:
         """Unit map-frame direction ``(N, 2)`` of the first step towards the nearest
         unvisited cell and the distance in cells ``(N,)`` (inf: none), for robots in
         ``cells`` (N, 2) (col, row) reading map ``which`` (N,) of ``dist``."""
-        n = cells.shape[0]
         c = np.clip(cells[:, 0], 0, self.cols - 1)
         r = np.clip(cells[:, 1], 0, self.rows - 1)
         own = dist[which, r, c].astype(float)
-        nb = np.full((n, 8), np.inf)
-        for k, (dc, dr) in enumerate(_NB):
-            cc, rr = c + dc, r + dr
-            inside = (cc >= 0) & (cc < self.cols) & (rr >= 0) & (rr < self.rows)
-            cci, rri = np.where(inside, cc, 0), np.where(inside, rr, 0)
-            ok = inside & self._step_ok[k][rri, cci]
-            nb[:, k] = np.where(ok, dist[which, rri, cci], np.inf)
+        # the 8 neighbours of every robot at once, (N, 8)
+        cc, rr = c[:, None] + self._nb_dc, r[:, None] + self._nb_dr
+        inside = (cc >= 0) & (cc < self.cols) & (rr >= 0) & (rr < self.rows)
+        cci, rri = np.where(inside, cc, 0), np.where(inside, rr, 0)
+        ok = inside & self._step_ok_all[self._nb_k, rri, cci]
+        nb = np.where(ok, dist[np.asarray(which)[:, None], rri, cci], np.inf)
         nb[nb >= _BIG] = np.inf
         own[own >= _BIG] = np.inf
         best = nb.min(axis=1)
@@ -278,7 +280,7 @@ class FeatureExtractor:
     def _cells(self, xy: np.ndarray) -> np.ndarray:
         with np.errstate(invalid="ignore"):
             cr = np.floor((xy - self.origin) / self.res)
-        cr = np.nan_to_num(cr, nan=-1.0, posinf=-1.0, neginf=-1.0)
+        cr = np.where(np.isfinite(cr), cr, -1.0)  # == nan_to_num(nan=posinf=neginf=-1)
         return cr.astype(np.int64)
 
     def __call__(
@@ -311,7 +313,7 @@ class FeatureExtractor:
         s0 = conc_scale(center, self.noise_std)
         s0 = np.where(np.isnan(s0), 0.0, s0)
         diff = np.where(ray_in < 0, 0.0, np.clip(DIFF_GAIN * (s - s0[..., None]), -1.0, 1.0))
-        diff = np.nan_to_num(diff)
+        diff = np.where(np.isnan(diff), 0.0, diff)  # clipped to [-1, 1]: only NaN to fix
         xy, yaw = pose[..., :2], pose[..., 2]
         assert coverage is not None and known_sources is not None
         rc = coverage.shape[1]

@@ -114,6 +114,8 @@ class PeakFitDetector(SourceDetector):
         self.own = np.full((w, r, c.max_reports, 2), np.nan)
         self.tick = 0
         self.n_own = np.zeros((w, r), dtype=np.int64)
+        self._probe_d: float | None = None
+        self._probe = np.zeros((1, 2))
 
     # ------------------------------------------------------------------ fitting
     def _fit(self, pos: np.ndarray, val: np.ndarray, centre: np.ndarray) -> tuple[
@@ -132,7 +134,9 @@ class PeakFitDetector(SourceDetector):
         v = np.where(good, pos[..., 1] - centre[:, None, 1], 0.0)
         z = np.log(np.where(good, val, 1.0))
         wts = np.where(good, np.square(np.where(good, val, 0.0)), 0.0)
-        a = np.stack([np.ones_like(u), u, v, u * u, u * v, v * v], axis=-1)  # (N, S, 6)
+        a = np.empty((*u.shape, 6))  # (N, S, 6) design matrix (filled, not np.stack-ed)
+        a[..., 0] = 1.0
+        a[..., 1], a[..., 2], a[..., 3], a[..., 4], a[..., 5] = u, v, u * u, u * v, v * v
         aw = a * wts[..., None]
         awt = aw.transpose(0, 2, 1)
         m = awt @ a  # (N, 6, 6)
@@ -141,8 +145,9 @@ class PeakFitDetector(SourceDetector):
         m = m + (1e-9 * np.maximum(tr, 1e-12))[:, None, None] * np.eye(6)
         minv = np.linalg.inv(m)
         theta = (minv @ rhs[..., None])[..., 0]
-        hess = np.stack([np.stack([2 * theta[:, 3], theta[:, 4]], -1),
-                         np.stack([theta[:, 4], 2 * theta[:, 5]], -1)], -2)  # (N, 2, 2)
+        hess = np.empty((theta.shape[0], 2, 2))  # (N, 2, 2)
+        hess[:, 0, 0], hess[:, 0, 1] = 2 * theta[:, 3], theta[:, 4]
+        hess[:, 1, 0], hess[:, 1, 1] = theta[:, 4], 2 * theta[:, 5]
         grad = theta[:, 1:3]
         det = np.linalg.det(hess)
         safe = np.abs(det) > 1e-12
@@ -158,16 +163,19 @@ class PeakFitDetector(SourceDetector):
         # weighted residual variance, and dλ/d(θ3, θ4, θ5) = (2e0², 2e0e1, 2e1²)
         s2 = np.sum(wts * resid**2, axis=1) / np.maximum(n_good - 6, 1)
         cov = s2[:, None, None] * minv[:, 3:, 3:]
-        gl = np.stack([2 * e[:, 0] ** 2, 2 * e[:, 0] * e[:, 1], 2 * e[:, 1] ** 2], -1)
+        gl = np.empty((e.shape[0], 3))
+        gl[:, 0], gl[:, 1], gl[:, 2] = 2 * e[:, 0] ** 2, 2 * e[:, 0] * e[:, 1], 2 * e[:, 1] ** 2
         se = np.sqrt(np.maximum(np.einsum("ni,nij,nj->n", gl, cov, gl), 0.0))
         # standard error of the peak position (delta method on p = -H⁻¹ g):
         # dp = -H⁻¹ (dg + dH p), over θ1..θ5
         full = s2[:, None, None] * minv[:, 1:, 1:]  # (N, 5, 5)
         px, py = p[:, 0], p[:, 1]
-        zero, one = np.zeros_like(px), np.ones_like(px)
-        dv = np.stack([np.stack([one, zero], -1), np.stack([zero, one], -1),
-                       np.stack([2 * px, zero], -1), np.stack([py, px], -1),
-                       np.stack([zero, 2 * py], -1)], -1)  # (N, 2, 5)
+        dv = np.zeros((px.shape[0], 2, 5))  # (N, 2, 5): d(g, H) terms of dp
+        dv[:, 0, 0] = 1.0
+        dv[:, 1, 1] = 1.0
+        dv[:, 0, 2] = 2 * px
+        dv[:, 0, 3], dv[:, 1, 3] = py, px
+        dv[:, 1, 4] = 2 * py
         jac = -hinv @ dv
         cov_p = jac @ full @ jac.transpose(0, 2, 1)
         pos_se = np.sqrt(np.maximum(np.trace(cov_p, axis1=1, axis2=2), 0.0))
@@ -194,13 +202,15 @@ class PeakFitDetector(SourceDetector):
 
     def _clear(self, xy: np.ndarray) -> np.ndarray:
         """(N,) bool: points (N, 2) lie in free cells, >= wall_clearance from obstacle cells."""
-        g = self.env.grid
-        ok = g.is_free(xy)
         d = self.cfg.wall_clearance
-        for dx, dy in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d), (d, d), (d, -d), (-d, d),
-                       (-d, -d)):
-            ok &= g.is_free(xy + np.array([dx, dy]) * (0.7071 if dx and dy else 1.0))
-        return ok
+        if self._probe_d != d:  # the point itself and 8 probes at wall_clearance
+            self._probe = np.array([[0.0, 0.0]] + [
+                [dx * (0.7071 if dx and dy else 1.0), dy * (0.7071 if dx and dy else 1.0)]
+                for dx, dy in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d), (d, d), (d, -d),
+                               (-d, d), (-d, -d))])
+            self._probe_d = d
+        # one is_free call for all 9 points of every robot (N, 9, 2)
+        return self.env.grid.is_free(xy[:, None, :] + self._probe).all(axis=1)
 
     # ------------------------------------------------------------------ update
     def update(self, obs: SearchObs) -> list[Detection]:

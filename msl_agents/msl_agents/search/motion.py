@@ -77,27 +77,32 @@ class MapAvoider:
         edt = distance_transform_edt(self.free)[1:-1, 1:-1]
         self.open = np.pad(edt > reach, 1, constant_values=False).ravel()
         self.cols_p = g.shape[1] + 2
+        self._o2 = np.array([self.ox, self.oy])
+        self._hi2 = np.array([self.free.shape[1] - 1, self.free.shape[0] - 1])  # (col, row)
+        self._free_flat = self.free.ravel()
+        self._probe_col = self.probe[:, None]  # (P, 1)
 
     def clear(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free."""
-        cx = np.floor((xy[..., 0] - self.ox) / self.res).astype(np.int64) + 1
-        cy = np.floor((xy[..., 1] - self.oy) / self.res).astype(np.int64) + 1
-        rows, cols = self.free.shape
-        inside = (cx >= 0) & (cx < cols) & (cy >= 0) & (cy < rows)
-        far = inside & self.open[np.where(inside, cy * self.cols_p + cx, 0)]
+        # (x, y) -> padded (col, row), (..., 2). The padded masks' border is blocked, so
+        # clamping an index into the padded map gives the same answer as "off the map"
+        # (also for NaN positions, whose cast index clamps onto the border)
+        with np.errstate(invalid="ignore"):
+            cr = np.floor((xy - self._o2) / self.res).astype(np.int64)
+        cr += 1
+        np.clip(cr, 0, self._hi2, out=cr)
+        far = self.open[cr[..., 1] * self.cols_p + cr[..., 0]]
         heading = np.asarray(heading)
         if far.all():
             return np.ones(np.broadcast_shapes(far.shape, heading.shape), dtype=bool)
         h = heading[..., None]
-        px = xy[..., 0, None] + self.probe * np.cos(h)
-        py = xy[..., 1, None] + self.probe * np.sin(h)
-        c = np.floor((px - self.ox) / self.res).astype(np.int64) + 1
-        r = np.floor((py - self.oy) / self.res).astype(np.int64) + 1
-        rows, cols = self.free.shape
-        ok = (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
-        ok &= self.free[np.minimum(np.maximum(r, 0), rows - 1),
-                        np.minimum(np.maximum(c, 0), cols - 1)]
-        return ok.all(axis=-1)
+        cs = np.stack([np.cos(h), np.sin(h)], axis=-1)  # (..., 1, 2)
+        pts = xy[..., None, :] + self._probe_col * cs  # (..., P, 2)
+        with np.errstate(invalid="ignore"):
+            cr = np.floor((pts - self._o2) / self.res).astype(np.int64)
+        cr += 1
+        np.clip(cr, 0, self._hi2, out=cr)
+        return self._free_flat[cr[..., 1] * self.cols_p + cr[..., 0]].all(axis=-1)
 
     def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
@@ -106,7 +111,8 @@ class MapAvoider:
         cand = heading[..., None] + self.OFFSETS  # (W, R, C)
         ok = self.clear(xy[..., None, :], cand)
         first = np.argmax(ok, axis=-1)
-        out = np.take_along_axis(cand, first[..., None], -1)[..., 0]
+        out = cand.reshape(-1, cand.shape[-1])[np.arange(first.size), first.ravel()].reshape(
+            first.shape)
         out = np.where(ok.any(axis=-1), out, heading + math.pi)
         return wrap_angle(np.where(np.isfinite(heading), out, heading))
 
@@ -127,7 +133,7 @@ def gradient_estimate(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
     ok = np.isfinite(rays) & np.isfinite(center)[..., None]
     fast = _gradient_all_rays(rays, center, yaw, spec)  # every robot whose rays all read
     full = ok.all(axis=-1)
-    if full.all():
+    if np.count_nonzero(full) == full.size:  # == full.all(), without the reduce overhead
         return fast
     slow = _gradient_masked(rays, center, yaw, spec, ok)
     # per robot, never per batch: a robot's numbers must not depend on its batch-mates
@@ -144,15 +150,17 @@ def _gradient_masked(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray, spec
     a, b, c = (px * px).sum(-1), (px * py).sum(-1), (py * py).sum(-1)
     bx, by = (px * d).sum(-1), (py * d).sum(-1)
     det = a * c - b * b
-    good = (ok.sum(-1) >= 2) & (det > 1e-9 * spec.length**4)
+    good = (np.count_nonzero(ok, axis=-1) >= 2) & (det > 1e-9 * spec.length**4)
     det = np.where(good, det, 1.0)
     gx = np.where(good, (c * bx - b * by) / det, 0.0)
     gy = np.where(good, (a * by - b * bx) / det, 0.0)
-    grad = np.stack([gx, gy], axis=-1)
+    grad = np.empty((*gx.shape, 2))
+    grad[..., 0], grad[..., 1] = gx, gy
     # std of g along its own direction: sigma * sqrt(2 * u^T (P^T P)^-1 u) (centre noise too)
     norm = np.hypot(gx, gy)
-    ux, uy = np.where(norm > 0, gx / np.where(norm > 0, norm, 1), 1.0), \
-        np.where(norm > 0, gy / np.where(norm > 0, norm, 1), 0.0)
+    pos = norm > 0
+    safe = np.where(pos, norm, 1)
+    ux, uy = np.where(pos, gx / safe, 1.0), np.where(pos, gy / safe, 0.0)
     quad = np.where(good, (c * ux * ux - 2 * b * ux * uy + a * uy * uy) / det, np.inf)
     se = max(spec.noise_std, 1e-6) * np.sqrt(2.0 * quad)
     return grad, np.where(good, norm / se, 0.0)
@@ -191,7 +199,7 @@ def near_known(xy: np.ndarray, known: np.ndarray, radius: float) -> np.ndarray:
     if known.shape[1] == 0:
         return np.zeros(xy.shape[:2], dtype=bool)
     d = np.hypot(xy[:, :, None, 0] - known[:, None, :, 0], xy[:, :, None, 1] - known[:, None, :, 1])
-    return np.any(d <= radius, axis=-1)  # NaN compares False
+    return (d <= radius).any(axis=-1)  # NaN compares False
 
 
 def points_at_known(xy: np.ndarray, direction: np.ndarray, known: np.ndarray,
@@ -209,4 +217,4 @@ def points_at_known(xy: np.ndarray, direction: np.ndarray, known: np.ndarray,
     cos = (rel[..., 0] * direction[..., None, 0] + rel[..., 1] * direction[..., None, 1]) / \
         np.maximum(dist * dn, 1e-12)
     hit = (dist <= radius) & ((cos >= cos_limit) | (dist < 1.0))
-    return np.any(hit, axis=-1)
+    return hit.any(axis=-1)

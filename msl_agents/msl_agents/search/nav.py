@@ -92,9 +92,9 @@ class NavGrid:
         """
         cost = nd + self.step
         best = np.argmin(cost, axis=-1)
-        best_cost = np.take_along_axis(cost, best[..., None], -1)[..., 0]
+        best_cost = cost.min(axis=-1)  # the value at argmin
         go = (best_cost <= dc + 1e-4) & (dc > 0) & np.isfinite(dc)
-        nxt = np.take_along_axis(self.nbr_pad[cell], best[..., None], -1)[..., 0]
+        nxt = self.nbr_pad[cell, best]
         return np.where(go, nxt, cell)
 
     def steer_target(self, cell: np.ndarray, nc: np.ndarray, goal_xy: np.ndarray) -> np.ndarray:
