@@ -111,6 +111,7 @@ class Referee:
     def __post_init__(self) -> None:
         self.visited = np.zeros_like(self.world.reachable_mask, dtype=bool)
         self._n_reachable = max(int(self.world.reachable_mask.sum()), 1)
+        self._n_visited = 0  # reachable cells in ``visited`` (kept by observe_tick)
         self.sources = [
             SourceRecord(float(x), float(y), float(i))
             for (x, y), i in zip(self.world.source_xy, self.world.source_intensity, strict=True)
@@ -137,14 +138,19 @@ class Referee:
         if cells is None:
             cells = self.world.cell_of(poses[:, :2])
         ok = (cells[:, 0] >= 0) & (cells[:, 1] >= 0)
-        self.visited[cells[ok, 1], cells[ok, 0]] = True
+        rr, cc = cells[ok, 1], cells[ok, 0]
+        fresh = ~self.visited[rr, cc] & self.world.reachable_mask[rr, cc]
+        if np.count_nonzero(fresh):  # each newly visited cell once (robots may share one)
+            flat = rr[fresh] * self.visited.shape[1] + cc[fresh]
+            self._n_visited += 1 if flat.size == 1 else int(np.unique(flat).size)
+        self.visited[rr, cc] = True
         self.trajectory.append(np.array(poses[:, :2], dtype=np.float32))
         if tick % 10 == 0:
             self.coverage_history.append((t_s, self.coverage()))
 
     def coverage(self) -> float:
         """Fraction of reachable free cells visited by any robot, 0..1."""
-        return float((self.visited & self.world.reachable_mask).sum()) / self._n_reachable
+        return float(self._n_visited) / self._n_reachable
 
     def sources_confirmed(self) -> int:
         """Number of true sources confirmed so far."""

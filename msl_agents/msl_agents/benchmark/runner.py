@@ -241,7 +241,7 @@ class MissionBatch:
         for g in self.groups:
             w0 = int(g.worlds[0])
             ws = slice(w0, w0 + len(g.worlds))  # groups are contiguous: views, no copies
-            if self.done[ws].all():
+            if np.count_nonzero(self.done[ws]) == len(g.worlds):
                 continue  # its missions are over: nothing to decide
             sub = SearchObs(t, p[ws], rays[ws], obs.ray_obstacle[ws], center[ws],
                             self.cov.copies[ws], known[ws], active[ws])

@@ -122,7 +122,8 @@ def conc_scale(c: np.ndarray, noise_std: float) -> np.ndarray:
     lo = max(3.0 * float(noise_std), C_LO_MIN)
     with np.errstate(invalid="ignore", divide="ignore"):
         s = np.log10(np.maximum(c, lo) / lo) / math.log10(C_HI / lo)
-    return np.where(np.isnan(c), np.nan, np.clip(s, 0.0, 1.0))
+    # minimum/maximum == clip here (s >= +0 or NaN) at a tenth of np.clip's call cost
+    return np.where(np.isnan(c), np.nan, np.minimum(np.maximum(s, 0.0), 1.0))
 
 
 # 8 neighbour offsets (dc, dr) and their unit vectors
@@ -208,8 +209,8 @@ class FrontierField:
         """Unit map-frame direction ``(N, 2)`` of the first step towards the nearest
         unvisited cell and the distance in cells ``(N,)`` (inf: none), for robots in
         ``cells`` (N, 2) (col, row) reading map ``which`` (N,) of ``dist``."""
-        c = np.clip(cells[:, 0], 0, self.cols - 1)
-        r = np.clip(cells[:, 1], 0, self.rows - 1)
+        c = np.minimum(np.maximum(cells[:, 0], 0), self.cols - 1)  # ints: == np.clip
+        r = np.minimum(np.maximum(cells[:, 1], 0), self.rows - 1)
         own = dist[which, r, c].astype(float)
         # the 8 neighbours of every robot at once, (N, 8)
         cc, rr = c[:, None] + self._nb_dc, r[:, None] + self._nb_dr
@@ -312,7 +313,8 @@ class FeatureExtractor:
         w, r = pose.shape[:2]
         s0 = conc_scale(center, self.noise_std)
         s0 = np.where(np.isnan(s0), 0.0, s0)
-        diff = np.where(ray_in < 0, 0.0, np.clip(DIFF_GAIN * (s - s0[..., None]), -1.0, 1.0))
+        diff = np.where(ray_in < 0, 0.0,
+                        np.minimum(np.maximum(DIFF_GAIN * (s - s0[..., None]), -1.0), 1.0))
         diff = np.where(np.isnan(diff), 0.0, diff)  # clipped to [-1, 1]: only NaN to fix
         xy, yaw = pose[..., :2], pose[..., 2]
         assert coverage is not None and known_sources is not None

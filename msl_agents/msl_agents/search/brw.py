@@ -62,7 +62,7 @@ class BiasedRandomWalkStrategy(SearchStrategy):
         self.left -= np.where(up, self.env.limits.dt / self.bias, self.env.limits.dt)
         xy = obs.pose[..., :2]
         tumble = (self.left <= 0.0) | ~self.avoid.clear(xy, self.heading)
-        if tumble.any():
+        if np.count_nonzero(tumble):
             self.heading = np.where(tumble, self.avoid.steer(xy, yaw + ang), self.heading)
             self.left = np.where(tumble, run, self.left)
             self.c_start = np.where(tumble, c, self.c_start)

@@ -291,7 +291,7 @@ class PeakFitDetector(SourceDetector):
             d = np.hypot(xy[:, :, None, 0] - obs.known_sources[:, None, :, 0],
                          xy[:, :, None, 1] - obs.known_sources[:, None, :, 1])
             near |= np.any(d < rad, axis=2)  # NaN compares False
-        if self.n_own.any():
+        if np.count_nonzero(self.n_own):
             m = int(self.n_own.max())
             own = self.own[:, :, :m]
             d = np.hypot(xy[..., None, 0] - own[..., 0], xy[..., None, 1] - own[..., 1])

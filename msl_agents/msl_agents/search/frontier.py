@@ -115,7 +115,7 @@ class FrontierStrategy(SearchStrategy):
         self.best = np.where(progress, dist, self.best)
         self.stall = np.where(progress, 0.0, self.stall + dt)
         stalled = (tgt >= 0) & (self.stall > self.stall_s)
-        if stalled.any():
+        if np.count_nonzero(stalled):
             w, r = np.nonzero(stalled)
             k = self._ban_slot[w, r] % self.banned.shape[2]
             self.banned[w, r, k], self.ban_until[w, r, k] = tgt[w, r], self.t + self.ban_s
@@ -133,6 +133,6 @@ class FrontierStrategy(SearchStrategy):
                            self.env.limits)
         if self.climber is not None:
             climb, heading = self.climber.heading(obs)
-            if climb.any():
+            if np.count_nonzero(climb):
                 cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
         return np.where(obs.active[..., None], cmd, 0.0)

@@ -80,7 +80,7 @@ class Climber:
         self.best = np.where(gain, c, self.best)
         self.since = np.where(gain, 0.0, np.where(ok, self.since + dt, self.since))
         stuck = ok & (self.since > self.patience_s)
-        if stuck.any():  # a local peak nobody reported: remember it and move on
+        if np.count_nonzero(stuck):  # a local peak nobody reported: remember it and move on
             w, r = np.nonzero(stuck)
             self.taboo[w, r, self._slot[w, r] % self.taboo.shape[2]] = xy[w, r]
             self._slot[w, r] += 1
@@ -122,6 +122,6 @@ class GradientStrategy(SearchStrategy):
         climb, heading = self.climber.heading(obs)
         target = self.sweep.targets(obs, hold=climb)
         cmd = goto_command(obs.pose, target, self.env.limits.thrust2, self.env.limits)
-        if climb.any():
+        if np.count_nonzero(climb):
             cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
         return np.where(obs.active[..., None], cmd, 0.0)

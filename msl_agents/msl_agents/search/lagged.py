@@ -103,7 +103,7 @@ class TeamCoverage:
         safe = np.where(valid, cells, 0)
         cur = np.take_along_axis(flat, safe, axis=-1)
         new = valid & (cur == UNVISITED)
-        if not new.any():
+        if not np.count_nonzero(new):
             return
         w, r, p = np.nonzero(new)
         flat[w, r, safe[w, r, p]] = VISITED
@@ -112,7 +112,7 @@ class TeamCoverage:
     def publish_due(self, t: float) -> None:
         """Publish (enqueue) the copies of robots whose period passed and that changed."""
         who = self.changed & (t - self.last_pub >= self.period_s - 1e-9)
-        if not who.any():
+        if not np.count_nonzero(who):
             return
         self._inbox.offer(t, (self.copies.copy(), who))
         self.last_pub = np.where(who, t, self.last_pub)

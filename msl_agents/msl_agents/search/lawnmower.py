@@ -120,7 +120,7 @@ class LawnmowerStrategy(SearchStrategy):
         done &= obs.active & (plan.count[None, :] > 0)
         if hold is not None:
             done &= ~hold
-        if done.any():
+        if np.count_nonzero(done):
             self.index = np.where(done, self.index + 1, self.index)
             wrap = self.index >= k
             self.forward = np.where(wrap, ~self.forward, self.forward)

@@ -33,7 +33,7 @@ def heading_command(yaw: np.ndarray, heading: np.ndarray, speed: np.ndarray | fl
     out[..., 1] = np.minimum(np.maximum(HEADING_GAIN * err, -m), m)
     out[..., 0] = np.where(np.abs(err) > TURN_IN_PLACE, 0.0, speed * np.cos(err))
     bad = np.isnan(err)
-    if bad.any():
+    if np.count_nonzero(bad):
         out[bad] = 0.0
     return out
 
@@ -90,23 +90,27 @@ class MapAvoider:
         with np.errstate(invalid="ignore"):
             cr = np.floor((xy - self._o2) / self.res).astype(np.int64)
         cr += 1
-        np.clip(cr, 0, self._hi2, out=cr)
+        np.maximum(cr, 0, out=cr)  # np.clip costs ~10x more on these small arrays
+        np.minimum(cr, self._hi2, out=cr)
         far = self.open[cr[..., 1] * self.cols_p + cr[..., 0]]
         heading = np.asarray(heading)
-        if far.all():
+        if np.count_nonzero(far) == far.size:  # far.all(), cheaper on small arrays
             return np.ones(np.broadcast_shapes(far.shape, heading.shape), dtype=bool)
         h = heading[..., None]
-        cs = np.stack([np.cos(h), np.sin(h)], axis=-1)  # (..., 1, 2)
+        cs = np.empty((*h.shape, 2))  # (..., 1, 2) (cos, sin)
+        cs[..., 0], cs[..., 1] = np.cos(h), np.sin(h)
         pts = xy[..., None, :] + self._probe_col * cs  # (..., P, 2)
         with np.errstate(invalid="ignore"):
             cr = np.floor((pts - self._o2) / self.res).astype(np.int64)
         cr += 1
-        np.clip(cr, 0, self._hi2, out=cr)
+        np.maximum(cr, 0, out=cr)  # np.clip costs ~10x more on these small arrays
+        np.minimum(cr, self._hi2, out=cr)
         return self._free_flat[cr[..., 1] * self.cols_p + cr[..., 0]].all(axis=-1)
 
     def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
-        if self.clear(xy, heading).all():  # the same result as below, per element
+        ok0 = self.clear(xy, heading)
+        if np.count_nonzero(ok0) == ok0.size:  # all clear: the same result as below
             return wrap_angle(heading)
         cand = heading[..., None] + self.OFFSETS  # (W, R, C)
         ok = self.clear(xy[..., None, :], cand)

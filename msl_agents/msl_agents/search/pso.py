@@ -122,7 +122,7 @@ class PsoStrategy(SearchStrategy):
         close = np.all((d < 2.0) | ~active, axis=1) & np.isfinite(gbest[:, 0])
         self.still = np.where(close, self.still + self.period_s, 0.0)
         done = self.still >= self.converged_s
-        if done.any():
+        if np.count_nonzero(done):
             add = np.where(done[:, None], gbest, np.nan)[:, None, :]
             self.taboo = np.concatenate([self.taboo, add], axis=1)
             self.pfit[done] = 0.0
@@ -158,8 +158,9 @@ class PsoStrategy(SearchStrategy):
         explore = self._explore(obs)
         d = self.goal - xy
         h_pso = np.arctan2(d[..., 1], d[..., 0])
-        sp_pso = np.clip(np.hypot(d[..., 0], d[..., 1]) / self.period_s,
-                         0.0, self.env.limits.thrust2)
+        # == np.clip (the distance is >= +0 or NaN), without its call overhead
+        sp_pso = np.minimum(np.maximum(np.hypot(d[..., 0], d[..., 1]) / self.period_s, 0.0),
+                            self.env.limits.thrust2)
         heading = np.where(self.swarming, h_pso, explore)
         speed = np.where(self.swarming, sp_pso, self.env.limits.thrust2)
         # the gbest particle does not stagnate (GCPSO, van den Bergh & Engelbrecht 2002):

@@ -53,7 +53,7 @@ class RandomWalkStrategy(SearchStrategy):
             self.heading, self.left = ang, run
         self.left -= self.env.limits.dt
         new = (self.left <= 0.0) | ~self.avoid.clear(xy, self.heading)
-        if new.any():
+        if np.count_nonzero(new):
             self.heading = np.where(new, self.avoid.steer(xy, ang), self.heading)
             self.left = np.where(new, run, self.left)
         cmd = heading_command(yaw, self.heading, self._speed, self.env.limits)
