@@ -189,8 +189,13 @@ class BatchSim:
         if cmd.shape != (W, R, 2):
             raise ValueError(f"cmd must have shape {(W, R, 2)} or {(R, 2)}, got {cmd.shape}")
         cmd = np.where(np.isfinite(cmd), cmd, 0.0)
-        v = np.clip(cmd[..., 0], -wd.thrust1, wd.thrust2)
-        omega = np.clip(cmd[..., 1], -wd.max_omega, wd.max_omega)
+        if wd.thrust1 and wd.thrust2 and wd.max_omega:
+            # == np.clip for nonzero bounds (signed zeros aside), at a fraction of its cost
+            v = np.minimum(np.maximum(cmd[..., 0], -wd.thrust1), wd.thrust2)
+            omega = np.minimum(np.maximum(cmd[..., 1], -wd.max_omega), wd.max_omega)
+        else:
+            v = np.clip(cmd[..., 0], -wd.thrust1, wd.thrust2)
+            omega = np.clip(cmd[..., 1], -wd.max_omega, wd.max_omega)
         dt = wd.dt
 
         current = self.current  # (W, 2) acting this tick
@@ -198,7 +203,8 @@ class BatchSim:
         yaw = wrap_angle(self.pose[..., 2] + dtheta)
         self.pose[..., 2] = yaw
         d = v * dt  # signed body translation, m
-        heading = np.stack([np.cos(yaw), np.sin(yaw)], axis=-1)  # (W, R, 2)
+        heading = np.empty((*yaw.shape, 2))  # (W, R, 2)
+        heading[..., 0], heading[..., 1] = np.cos(yaw), np.sin(yaw)
         target = self.pose[..., :2] + (d[..., None] * heading + (current * dt)[:, None, :])
 
         # Map edge and obstacles do not depend on the other robots: all at once.
@@ -233,11 +239,15 @@ class BatchSim:
         self.odom[..., 1] += fx * s + fy * c
         self.odom[..., 2] = oyaw
         cd, sd = np.cos(dth), np.sin(dth)
-        odom_delta = np.stack([fx * cd - fy * sd, fx * sd + fy * cd, dth], axis=-1)
+        odom_delta = np.empty((W, R, 3))
+        odom_delta[..., 0], odom_delta[..., 1] = fx * cd - fy * sd, fx * sd + fy * cd
+        odom_delta[..., 2] = dth
 
         self.tick += 1
         self.tide_level = self._draw_tide()
-        return StepResult(moved, odom_delta, np.stack([v, omega], axis=-1), current)
+        executed = np.empty((W, R, 2))
+        executed[..., 0], executed[..., 1] = v, omega
+        return StepResult(moved, odom_delta, executed, current)
 
     def _robots_may_meet(self, target: np.ndarray, min_sep: float) -> bool:
         """Whether any two robots of any world could end this tick closer than ``min_sep``.
