@@ -262,8 +262,11 @@ class MissionBatch:
         """Mark the robot's cell and the free cells its rays end in, from the estimate."""
         w, rays = self.world, self.env.rays
         ang = p[..., 2:3] + rays.angles  # (W, S, K), float32-rounded geometry as the node
-        ends = p[..., None, :2] + rays.length * np.stack([np.cos(ang), np.sin(ang)], -1)
-        pts = np.concatenate([p[..., None, :2], ends], axis=2)  # (W, S, K+1, 2)
+        cs = np.empty((*ang.shape, 2))  # (W, S, K, 2) ray directions (filled, not stacked)
+        cs[..., 0], cs[..., 1] = np.cos(ang), np.sin(ang)
+        pts = np.empty((*ang.shape[:-1], ang.shape[-1] + 1, 2))  # (W, S, K+1, 2)
+        pts[..., 0, :] = p[..., :2]
+        pts[..., 1:, :] = p[..., None, :2] + rays.length * cs  # the rays' end points
         cr = w.cell_of(pts)
         on = (cr[..., 0] >= 0) & w.free_mask[np.maximum(cr[..., 1], 0), np.maximum(cr[..., 0], 0)]
         valid = on & active[..., None]

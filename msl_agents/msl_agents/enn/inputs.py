@@ -321,7 +321,9 @@ class FeatureExtractor:
         rc = coverage.shape[1]
         # coverage look-ahead
         ang = yaw[..., None] + self.angles
-        far = xy[..., None, :] + 2.0 * self.ray_length * np.stack([np.cos(ang), np.sin(ang)], -1)
+        cs = np.empty((*ang.shape, 2))  # (W, R, K, 2) ray directions (filled, not stacked)
+        cs[..., 0], cs[..., 1] = np.cos(ang), np.sin(ang)
+        far = xy[..., None, :] + 2.0 * self.ray_length * cs
         cr = self._cells(far)  # (W, R, K, 2)
         rows, cols = self.free.shape
         inside = (cr[..., 0] >= 0) & (cr[..., 0] < cols) & (cr[..., 1] >= 0) & (cr[..., 1] < rows)
@@ -366,11 +368,18 @@ class FeatureExtractor:
             prog = np.ones((w, r))
         else:
             step = np.hypot(*(xy - self._prev_xy).transpose(2, 0, 1))
-            prog = 2.0 * np.clip(np.nan_to_num(step) / self.max_step, 0.0, 1.0) - 1.0
+            # min/max == np.clip here (step >= +0), without its call overhead
+            prog = 2.0 * np.minimum(np.maximum(np.nan_to_num(step) / self.max_step, 0.0),
+                                    1.0) - 1.0
         self._prev_xy = xy.copy()
-        out = np.concatenate(
-            [ray_in, s0[..., None], diff, cov_in,
-             np.stack([f_sin, f_cos, f_dist, close, side, prog], axis=-1)],
-            axis=-1,
-        )
+        # the feature vector, filled in place (== concatenate of the parts, fewer calls)
+        k, kc = ray_in.shape[-1], cov_in.shape[-1]
+        out = np.empty((w, r, 2 * k + 1 + kc + 6))
+        out[..., :k] = ray_in
+        out[..., k] = s0
+        out[..., k + 1: 2 * k + 1] = diff
+        o = 2 * k + 1 + kc
+        out[..., 2 * k + 1: o] = cov_in
+        for i, f in enumerate((f_sin, f_cos, f_dist, close, side, prog)):
+            out[..., o + i] = f
         return out

@@ -145,4 +145,6 @@ def outputs_to_command(
     v = np.where(out[..., 0] > 0.5, thrust2, thrust1)
     if mapping == "turn_slowdown":
         v = v * (1.0 - TURN_SLOWDOWN * np.abs(u))
-    return np.stack([v, u * max_omega], axis=-1)
+    cmd = np.empty((*u.shape, 2))
+    cmd[..., 0], cmd[..., 1] = v, u * max_omega
+    return cmd

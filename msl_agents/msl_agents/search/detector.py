@@ -128,7 +128,8 @@ class PeakFitDetector(SourceDetector):
         """
         c = self.cfg
         floor = max(3.0 * self.noise, 1e-3)
-        good = np.isfinite(val) & np.all(np.isfinite(pos), axis=-1) & (val > floor)
+        good = np.isfinite(val) & np.isfinite(pos[..., 0]) & np.isfinite(pos[..., 1]) & (
+            val > floor)
         n_good = good.sum(axis=1)
         u = np.where(good, pos[..., 0] - centre[:, None, 0], 0.0)
         v = np.where(good, pos[..., 1] - centre[:, None, 1], 0.0)
@@ -218,7 +219,9 @@ class PeakFitDetector(SourceDetector):
         c = self.cfg
         pose = obs.pose
         ang = pose[..., 2:3] + self.angles
-        ends = pose[..., None, :2] + self.length * np.stack([np.cos(ang), np.sin(ang)], -1)
+        cs = np.empty((*ang.shape, 2))  # (W, R, K, 2) ray directions (filled, not stacked)
+        cs[..., 0], cs[..., 1] = np.cos(ang), np.sin(ang)
+        ends = pose[..., None, :2] + self.length * cs
         h = self.head
         self.pos[:, :, h, :-1] = ends
         self.pos[:, :, h, -1] = pose[..., :2]
@@ -232,7 +235,7 @@ class PeakFitDetector(SourceDetector):
         # (near a top every sample is close to the peak value; on a slope the far ray is not)
         with np.errstate(invalid="ignore"):
             strong = (top >= c.min_peak) & (obs.center >= c.near_top * top - 3.0 * self.noise)
-        strong &= obs.active & np.all(np.isfinite(pose[..., :2]), axis=-1)
+        strong &= obs.active & np.isfinite(pose[..., 0]) & np.isfinite(pose[..., 1])
         strong &= ~self._near_known(obs, pose[..., :2])
         # fit every fit_every-th tick per robot (staggered over the robots' team indices,
         # on the sim tick, so a robot is fitted on the same ticks whether it runs alone in
@@ -290,12 +293,12 @@ class PeakFitDetector(SourceDetector):
         if obs.known_sources.size:
             d = np.hypot(xy[:, :, None, 0] - obs.known_sources[:, None, :, 0],
                          xy[:, :, None, 1] - obs.known_sources[:, None, :, 1])
-            near |= np.any(d < rad, axis=2)  # NaN compares False
+            near |= (d < rad).any(axis=2)  # NaN compares False
         if np.count_nonzero(self.n_own):
             m = int(self.n_own.max())
             own = self.own[:, :, :m]
             d = np.hypot(xy[..., None, 0] - own[..., 0], xy[..., None, 1] - own[..., 1])
-            near |= np.any(d < rad, axis=2)
+            near |= (d < rad).any(axis=2)
         return near
 
     def _suppressed(self, obs: SearchObs, w: int, r: int, xy: np.ndarray) -> bool:

@@ -69,13 +69,15 @@ class Climber:
         ok &= ~points_at_known(xy, grad, obs.known_sources, self.known_radius)
         ok &= ~near_known(xy, obs.known_sources, 2.0)
         W, R = yaw.shape
-        ok &= ~near_known(xy.reshape(W * R, 1, 2), self.taboo.reshape(W * R, -1, 2),
-                          self.taboo_radius).reshape(W, R)
+        if np.count_nonzero(self._slot):  # no taboo yet: all NaN, nothing is near one
+            ok &= ~near_known(xy.reshape(W * R, 1, 2), self.taboo.reshape(W * R, -1, 2),
+                              self.taboo_radius).reshape(W, R)
         dt = self.env.limits.dt
         self.idle = np.where(ok, 0.0, self.idle + dt)
         fresh = self.idle > self.patience_s  # long out of any climb: a new episode
-        self.best = np.where(fresh, -np.inf, self.best)
-        self.since = np.where(fresh, 0.0, self.since)
+        if np.count_nonzero(fresh):
+            self.best = np.where(fresh, -np.inf, self.best)
+            self.since = np.where(fresh, 0.0, self.since)
         gain = ok & (c > self.best + 2.0 * max(self.env.rays.noise_std, 1e-6))
         self.best = np.where(gain, c, self.best)
         self.since = np.where(gain, 0.0, np.where(ok, self.since + dt, self.since))
