@@ -35,6 +35,24 @@ def test_coverage_counts_each_reachable_cell_once(referee):
     assert referee.coverage() == pytest.approx(2 / 8)
 
 
+def test_kept_coverage_count_equals_the_visited_grid_sum_with_shared_and_blocked_cells():
+    """The referee keeps a running count of visited reachable cells; it must equal the
+    grid sum for several robots entering one new cell together, walls and off-map poses."""
+    world = World(parse_scenario({**SCN, "robots": {"search_agents": 3, "mdp_agent": False,
+                                                    "starts": [[1.5, 1.5, 0.0], [2.5, 1.5, 0.0],
+                                                               [3.5, 1.5, 0.0]]}}))
+    ref = Referee(world, ["a", "b", "c"], confirm_radius=1.0, coverage_goal=1.0, max_time=10.0)
+    rng = np.random.default_rng(3)
+    for k in range(60):
+        poses = np.zeros((3, 3))
+        poses[:, :2] = rng.uniform(-1.0, 7.0, size=(3, 2))  # walls and off the map too
+        if k % 4 == 0:
+            poses[1:, :2] = poses[0, :2]  # three robots in one cell
+        ref.observe_tick(k + 1, 0.1 * (k + 1), poses)
+        expected = (ref.visited & world.reachable_mask).sum() / world.reachable_mask.sum()
+        assert ref.coverage() == expected
+
+
 def test_coverage_goal_ends_the_mission(referee):
     for k, x in enumerate([1.5, 2.5, 3.5, 4.5]):
         referee.observe_tick(k, 0.1 * k, np.array([[x, 1.5, 0.0]]))
