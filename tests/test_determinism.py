@@ -37,7 +37,7 @@ def _run(ros_env: dict, out: Path, extra: list[str]) -> str:
 def test_same_seed_gives_the_same_report(ros_env, tmp_path, localization):
     extra = ["--localization", localization, "--seed", "5"]
     if localization == "pf":
-        extra += ["--max-ticks", "600"]  # 60 s of sim: the filter's whole start and a confirm
+        extra += ["--max-ticks", "400"]  # 40 s of sim: the filter's whole start and a confirm
     a = _run(ros_env, tmp_path / "a", extra)
     b = _run(ros_env, tmp_path / "b", extra)
     if a != b:

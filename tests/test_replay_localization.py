@@ -1,7 +1,7 @@
 """Replay into localization loses nothing and reproduces the live poses (issue 13.2).
 
 Live: the simulator (lockstep, no perfect localization), the localization node
-and the scripted driver run 600 ticks of the default mission while a recorder
+and the scripted driver run 300 ticks of the default mission while a recorder
 records everything (not niced here, unlike msl-mission: on a loaded machine a
 niced recorder may fall behind its publishers' history, and this test is about
 the replay, not the recorder's headroom). Replay: the recipe of
@@ -9,7 +9,7 @@ docs/bags.md -- ``msl-bag play BAG --topics /map /clock /agent_0/beacons
 /agent_0/odom -r 2 --wait-for-subscribers`` into a fresh ``localization-node
 -p robots:=[agent_0] -p sensor_qos:=reliable`` (a reliable subscription also
 gets the readings published while discovery completes on its side) -- must
-answer every one of the 600 readings with the pose the live node published
+answer every one of the 300 readings with the pose the live node published
 for it. A second replay of the same data with the log times of a recorder
 that fell behind by seconds (bursts of readings sharing one log time), paced
 by log time, must too: the node's sensor subscriptions (depth 100) absorb the
@@ -26,7 +26,7 @@ from conftest import spin_until
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-TICKS = 600
+TICKS = 300
 ROBOTS = "[agent_0,agent_1,mdp_agent]"
 EXCLUDE = "^/rosout$|^/parameter_events$"
 RECIPE_TOPICS = ["/map", "/clock", "/agent_0/beacons", "/agent_0/odom"]

@@ -18,4 +18,5 @@ scripted_driver:
     report_sources: false
     report_threshold: 0.4
     report_separation: 2.0
+    report_id_base: 0
     sensor_qos: best_effort

@@ -20,6 +20,7 @@
     radius: 0.2
     confirm_radius: 1.0
     seed: 0
+    report_id_base: 0
     sensor_qos: best_effort
     max_pending: 64
     detector: peakfit

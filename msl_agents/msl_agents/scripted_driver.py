@@ -64,6 +64,8 @@ class DriverConfig:
     report_threshold: float = param(0.4, "concentration a peak must exceed to be reported")
     report_separation: float = param(2.0, "least distance between two reports of one robot",
                                      "m")
+    report_id_base: int = param(0, "first SourceReport.id of every robot (msl-mission sets "
+                                "it on a respawn: a restarted driver never reuses old ids)")
     sensor_qos: str = param(
         "best_effort", "reliability of the pose / gradient subscriptions: best_effort "
         "(accepts reliable and best-effort publishers) | reliable")
@@ -77,6 +79,8 @@ class DriverConfig:
         for name in ("spacing", "speed", "max_yaw_rate", "tolerance"):
             if getattr(self, name) <= 0:
                 raise ParameterError(name, "must be > 0")
+        if not 0 <= self.report_id_base < 2**31:
+            raise ParameterError("report_id_base", "must be in [0, 2^31)")
         if len(set(self.robots)) != len(self.robots):
             raise ParameterError("robots", "duplicate robot names")
         try:
@@ -102,7 +106,7 @@ class ScriptedDriver(Node):
         self.last_pose: dict[str, tuple[int, float, float, object]] = {}  # stamp ns, x, y, stamp
         self.fed: dict[str, int] = {}  # stamp ns of the last reading fed to the detector
         self.last_cmd: dict[str, TwistStamped] = {}  # the last answer per robot
-        self.report_ids = dict.fromkeys(self.cfg.robots, 0)
+        self.report_ids = dict.fromkeys(self.cfg.robots, self.cfg.report_id_base)
         self.pub_report = (self.create_publisher(SourceReport, C.SOURCES_REPORTED.name,
                                                  qos(C.SOURCES_REPORTED.qos))
                            if self.cfg.report_sources else None)

@@ -23,7 +23,8 @@ from msl_runtime.contract import CONFIRM_LAG_S, REPORT_LAG_S
 from msl_sim.scenario import find_scenario, load_scenario
 from msl_sim.world import World
 
-TINY = replace(QUICK, population=4, generations=1, episode=8.0, validation_episode=8.0)
+TINY = replace(QUICK, population=4, generations=1, episode=8.0, validation_episode=8.0,
+               imitation_episode=8.0)
 
 
 def _front(out) -> tuple[np.ndarray, np.ndarray]:

@@ -41,7 +41,10 @@ SENSOR = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 10)
 BEST_EFFORT = QosSpec(Reliability.BEST_EFFORT, Durability.VOLATILE, 5)
 #: ``/tf``: tf2's dynamic broadcaster QoS (reliable, volatile, depth 100).
 TF_QOS = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 100)
-REPORTS = QosSpec(Reliability.RELIABLE, Durability.VOLATILE, 50)
+#: Reports are latched per writer (transient local, 50 deep): a reader whose match with a
+#: search agent completes after the agent's first report (discovery is slow on a loaded
+#: machine, the lockstep clock is not) or that restarts (the MDP agent) still gets it.
+REPORTS = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 50)
 CONFIRMED = QosSpec(Reliability.RELIABLE, Durability.TRANSIENT_LOCAL, 50)
 #: Subscriptions to sensor streams (gradient, beacons, odom, pose). Best effort accepts
 #: reliable *and* best-effort publishers (real drivers often publish best effort); the

@@ -17,6 +17,7 @@ import argparse
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -237,11 +238,25 @@ class MissionPlan:
         return ProcSpec("mdp_agent", cmd, respawn=self.respawn)
 
 
+#: A search process started for the k-th time numbers its reports from k × this, so
+#: a respawned agent never reuses an id of its previous life ((robot, id) names a
+#: report for the MDP agent, its resume file and the report outcomes).
+REPORT_ID_STRIDE = 1_000_000
+
+
+def _fresh_report_ids(base: tuple[str, ...]) -> Callable[[int], list[str]]:
+    """The command of start k of a search process: ``base`` with ids from k × stride."""
+    return lambda k: [*base, "-p", f"report_id_base:={k * REPORT_ID_STRIDE}"]
+
+
 def attach_restores(plan: MissionPlan, watcher: Any) -> None:
     """Hook the state restores of respawned nodes to the mission watcher."""
     state = plan.out / "state"
     for p in plan.procs + plan.contained:
-        if p.name == "localization":
+        if p.name.startswith("search_") and p.cmd and p.cmd[0] in ("search-agent",
+                                                                  "scripted-driver"):
+            p.command = _fresh_report_ids(tuple(p.cmd))
+        elif p.name == "localization":
             p.after_start = lambda _k: watcher.restore_poses_async()
         elif p.name == "mdp_agent" and p.cmd[0] == "mdp-agent":
             base = list(p.cmd)

@@ -80,6 +80,8 @@ class _AgentParams:
     radius: float = 0.2  # m, robot radius
     confirm_radius: float = 1.0  # m; the detector never reports closer to a known source
     seed: int = 0  # mission seed (the strategy / detector random streams)
+    report_id_base: int = 0  # first SourceReport.id of every robot (msl-mission sets it on a
+    # respawn, so a restarted agent never reuses the ids of its previous life)
     sensor_qos: str = "best_effort"  # gradient and pose subscriptions: best_effort | reliable
     max_pending: int = 64  # ticks held at most while their gradient or pose is missing
     detector: str = "peakfit"  # peakfit | peak
@@ -112,6 +114,9 @@ class _AgentParams:
             raise ParameterError("team_index", f"must be >= -1, got {self.team_index}")
         if self.seed < 0:
             raise ParameterError("seed", f"must be >= 0, got {self.seed}")
+        if not 0 <= self.report_id_base < 2**31:
+            raise ParameterError("report_id_base", f"must be in [0, 2^31), got "
+                                 f"{self.report_id_base}")
         if self.max_pending < 1:
             raise ParameterError("max_pending", f"must be >= 1, got {self.max_pending}")
         try:

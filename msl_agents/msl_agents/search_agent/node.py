@@ -72,7 +72,7 @@ class SearchAgentNode(Node):
         self.core: SearchAgentCore | None = None
         self.waiting: list[Tick] = []  # released before /map arrived
         self.early: list[tuple[str, object]] = []  # coverage/reports before the core exists
-        self.report_ids = [0] * len(self.names)
+        self.report_ids = [self.cfg.report_id_base] * len(self.names)
         self.last_cmd: list[TwistStamped | None] = [None] * len(self.names)
         self.stamps = {}  # tick stamp (ns) -> builtin_interfaces/Time of the reading
         self.pub_cmd = [fast_publisher(self, TwistStamped, self._topic(r, C.CMD_VEL),
