@@ -140,6 +140,8 @@ def team(robots: int, ticks: int, record: bool, domain: int, tmp: Path, layout: 
     out = tmp / f"team_{robots}_{executor}_{len(layout)}"
     cmd = ["msl-mission", str(scn), "-o", str(out), "--overwrite", "--localization", "pf",
            "--max-ticks", str(ticks), "--no-respawn", "--lockstep-timeout", "5.0",
+           # a node that dies (not respawned here) would leave 5 s ticks: give up early
+           "--wall-limit", str(max(180.0, 0.5 * ticks)),
            "--domain-id", str(domain), *layout]
     if not record:
         cmd.append("--no-record")
@@ -147,7 +149,9 @@ def team(robots: int, ticks: int, record: bool, domain: int, tmp: Path, layout: 
     rep = json.loads((out / "report.json").read_text())
     if proc.returncode != 0:
         print(proc.stdout[-2000:], proc.stderr[-2000:], file=sys.stderr)
+    died = [line for line in (proc.stdout + proc.stderr).splitlines() if " exited with " in line]
     return {"robots": robots, "ticks": rep["ticks"], "ticks_per_s": rep["ticks_per_s"],
+            "died": died,
             "timeouts": rep.get("lockstep_timeouts"), "lost": rep.get("lost_robots", [])}
 
 
@@ -159,6 +163,10 @@ def main() -> int:
     ap.add_argument("--no-record", dest="record", action="store_false")
     ap.add_argument("--team", action="store_true",
                     help="the real team through msl-mission in four layouts (see above)")
+    ap.add_argument("--executors", nargs="+", default=["single", "events"],
+                    choices=["single", "events"],
+                    help="--team: MSL_EXECUTOR values to run (events = rclpy's "
+                         "experimental EventsExecutor)")
     ap.add_argument("--nice-recorder", type=int, default=19,
                     help="run the recorder under `nice -n N` (it has deep queues and can lag)")
     args = ap.parse_args()
@@ -175,12 +183,15 @@ def main() -> int:
         with tempfile.TemporaryDirectory() as d:
             for n in args.robots:
                 for label, layout, executor in LAYOUTS:
+                    if executor not in args.executors:
+                        continue
                     r = team(n, args.ticks, args.record, domain, Path(d), layout, executor)
                     print(f"team, {n} search agents + MDP agent + localization (pf)"
                           f"{' + recorder' if args.record else ''}, {label}: "
                           f"{r['ticks_per_s']:6.1f} ticks/s = {r['ticks_per_s'] / rt:6.3f} x "
                           f"round trip ({r['ticks']} ticks, {r['timeouts']} timeouts, load "
-                          f"{os.getloadavg()[0]:.1f})", flush=True)
+                          f"{os.getloadavg()[0]:.1f})"
+                          + "".join(f"\n    DIED: {line}" for line in r["died"]), flush=True)
         rt2 = pingpong(args.pings, domain)
         print(f"raw rclpy round trip again: {rt2:8.0f} round trips/s")
         claim.release()
