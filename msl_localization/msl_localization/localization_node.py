@@ -217,8 +217,12 @@ class LocalizationNode(Node):
         ready = robot.pairer.add_reading(stamp_ns(msg.header.stamp), reading, msg.header.stamp,
                                          time.monotonic())
         if robot.pairer.dropped_stale > stale:
-            self._warn(f"stale_{name}", f"{name}: dropping a beacon reading older than the "
-                                        "last one processed")
+            last = self._pose_msg[name]
+            if robot.updates and stamp_ns(last.header.stamp) == stamp_ns(msg.header.stamp):
+                self.pub_pose[name].publish(last)  # a re-sent tick (handshake): answer again
+            else:
+                self._warn(f"stale_{name}", f"{name}: dropping a beacon reading older than "
+                                            "the last one processed")
         for p in ready:
             self._process(robot, p)
 

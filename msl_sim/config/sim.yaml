@@ -10,6 +10,8 @@ msl_sim:
     lost_after: -1                # silent ticks before a robot is lost; -1: scenario mission.lost_after
     start_timeout: 10.0           # wall s to wait for every robot's cmd_vel publisher
     wait_subscribers: 0           # also wait until every per-robot topic and /clock have this many readers (/tf: never waited for)
+    wait_reporters: 0             # also wait for this many /sources/reported publishers (msl-mission: one per search process)
+    wait_deciders: 0              # also wait for this many /sources/confirmed and /sources/rejected publishers (msl-mission: 1)
     realtime_factor: 1.0          # realtime mode: sim seconds per wall second
     output_dir: ''                # report.json directory; '' = ./msl_runs/<scenario>-<stamp>
     write_report: true

@@ -28,6 +28,12 @@ class SimConfig:
     wait_subscribers: int = param(
         0, "also wait until every per-robot topic and /clock has this many readers "
            "(/tf is never waited for)")
+    wait_reporters: int = param(
+        0, "also wait until /sources/reported has this many publishers (msl-mission: one per "
+           "search process), so no early report meets an unfinished discovery")
+    wait_deciders: int = param(
+        0, "also wait until /sources/confirmed and /sources/rejected have this many "
+           "publishers each (msl-mission: 1, the MDP agent)")
     realtime_factor: float = param(1.0, "realtime mode: sim seconds per wall second")
     output_dir: str = param("", "where report.json goes; '' = ./msl_runs/<scenario>-<stamp>")
     write_report: bool = param(True, "write report.json (and mission.png) at the end")
@@ -47,6 +53,9 @@ class SimConfig:
             raise ParameterError("realtime_factor", "must be > 0")
         if self.start_timeout < 0:
             raise ParameterError("start_timeout", "must be >= 0")
+        for name in ("wait_subscribers", "wait_reporters", "wait_deciders"):
+            if getattr(self, name) < 0:
+                raise ParameterError(name, "must be >= 0")
         if self.status_every <= 0:
             raise ParameterError("status_every", "must be > 0")
         if self.max_ticks < 0:

@@ -103,9 +103,16 @@ class MissionPlan:
         robots = scn.robot_names()
         if args.localization == "pf":
             self.procs.append(self._localization(robots))
-        self.procs += self._search([r for r in robots if r.startswith("agent_")])
+        searchers = self._search([r for r in robots if r.startswith("agent_")])
+        self.procs += searchers
         if C.MDP_AGENT in robots:
             self.procs.append(self._mdp())
+        if self.lockstep:  # the simulator starts once it sees every report / decision writer
+            sim = next(p for p in self.procs if p.name == "sim")
+            deciders = int(any(p.name == "mdp_agent" and p.cmd[0] == "mdp-agent"
+                               for p in self.procs))
+            sim.cmd += ["-p", f"wait_reporters:={_report_writers(searchers)}",
+                        "-p", f"wait_deciders:={deciders}"]
         if args.single_process:
             self._contain()
 
@@ -233,9 +240,24 @@ class MissionPlan:
             "order": a.order, "sensor_qos": self.sensor_qos,
             "peers": [r for r in s.robot_names() if r != C.MDP_AGENT] or [""],
             "robot_radius": s.robots.radius}
+        if self.lockstep:
+            # the gradient of a pose's tick always comes in lockstep: wait for it (the
+            # 0.25 s wall fallback made a loaded run confirm a tick later than an idle one)
+            params["gradient_wait"] = 5.0
         self.info["mdp_agent"] = {"node": "mdp-agent", "order": a.order}
         cmd = ["mdp-agent", *ros_args(params, ns=C.MDP_AGENT)]
         return ProcSpec("mdp_agent", cmd, respawn=self.respawn)
+
+
+def _report_writers(searchers: list[ProcSpec]) -> int:
+    """Publishers of /sources/reported among the search processes (one per robot each,
+    the team-coupled search-agent one for the team; a scripted driver only with
+    ``report_sources``)."""
+    n = 0
+    for p in searchers:
+        if p.cmd[0] == "search-agent" or "report_sources:=true" in p.cmd:
+            n += 1
+    return n
 
 
 #: A search process started for the k-th time numbers its reports from k × this, so

@@ -77,11 +77,14 @@ class SimNode(Node):
                                m.max_time)
         self.reports: StampedEvents[SourceReport] = StampedEvents(C.REPORT_LAG_S)
         self.decisions: StampedEvents[SourceReport] = StampedEvents(C.CONFIRM_LAG_S)
+        self.source_writers = [(C.SOURCES_REPORTED, self.cfg.wait_reporters)] + [
+            (t, self.cfg.wait_deciders) for t in (C.SOURCES_CONFIRMED, C.SOURCES_REJECTED)]
         self.poses: StampedEvents[tuple] = StampedEvents(C.REPORT_LAG_S)  # scored once due
         self.msgs = SimMessages(self.world, self.robots, self.cfg.perfect_localization)
         self.tick = 0
         self.state = MissionStatus.STATE_WAITING
         self.truth_by_stamp: dict[int, np.ndarray] = {}
+        self.poses_seen: dict[tuple[int, int], None] = {}  # (robot, stamp ns) scored
         self.throttle = Throttle(2.0)
         self.wall_start = time.monotonic()
         self.finished, self.lockstep_timeouts = False, 0  # ticks closed by the timeout
@@ -156,7 +159,13 @@ class SimNode(Node):
             self.get_logger().info(f"{self.robots[r]} speaks again: waiting for it")
 
     def _on_pose(self, r: int, msg: PoseWithCovarianceStamped) -> None:
-        truth = self.truth_by_stamp.get(stamp_ns(msg.header.stamp))
+        key = (r, stamp_ns(msg.header.stamp))
+        if key in self.poses_seen:  # the same estimate again (a re-sent tick): scored once
+            return
+        self.poses_seen[key] = None
+        if len(self.poses_seen) > 60 * len(self.robots):
+            del self.poses_seen[next(iter(self.poses_seen))]
+        truth = self.truth_by_stamp.get(key[1])
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
         if truth is not None and math.isfinite(x) and math.isfinite(y):  # arrival order and
             self.poses.offer(from_time_msg(msg.header.stamp),  # the last ticks do not matter
@@ -245,6 +254,9 @@ class SimNode(Node):
             # commands come from other processes: count readers besides ourselves
             waiting += [t for t in (C.robot_topic(n, C.CMD_VEL) for n in self.robots)
                         if self.count_subscribers(t) < 1 + self.cfg.wait_subscribers]
+        # report / decision writers (a report before its match completed would come late)
+        waiting += [f"{t.name} (writers)" for t, n in self.source_writers
+                    if self.count_publishers(t.name) < n]
         return waiting
 
     def run(self, ex: SingleThreadedExecutor) -> None:

@@ -1,4 +1,5 @@
-"""What msl-mission's plan gives a respawned search process: fresh report ids.
+"""What msl-mission's plan gives a respawned search process (fresh report ids) and the
+simulator (the report and decision writers to wait for before tick 0).
 
 A restarted search agent (or lawnmower driver) that numbered its reports from 0 again
 would reuse the ``(robot, id)`` of its previous life's reports: the mission's report
@@ -57,3 +58,25 @@ def test_other_processes_keep_their_restart_commands(tmp_path):
     assert names["sim"].command is None
     assert names["localization"].command is None and names["localization"].after_start
     assert all(_value(p.cmd, "report_id_base") is None for p in plan.procs)
+
+
+@pytest.mark.parametrize(("search", "reporters"), [(None, 2), ("lawnmower", 2), ("pso", 1)])
+def test_lockstep_simulator_waits_for_every_report_and_decision_writer(tmp_path, search,
+                                                                       reporters):
+    plan = _plan(tmp_path, *(["--search", search] if search else []))
+    sim = next(p for p in plan.procs if p.name == "sim")
+    assert _value(sim.cmd, "wait_reporters") == str(reporters)  # default_mission: 2 agents
+    assert _value(sim.cmd, "wait_deciders") == "1"  # the MDP agent
+    idle = _plan(tmp_path / "idle", "--mdp", "idle")
+    sim = next(p for p in idle.procs if p.name == "sim")
+    assert _value(sim.cmd, "wait_deciders") == "0"
+
+
+def test_lockstep_nodes_wait_for_their_tick_s_second_stream_not_a_wall_clock(tmp_path):
+    plan = _plan(tmp_path, "--localization", "pf")
+    names = {p.name: p for p in plan.procs}
+    assert _value(names["mdp_agent"].cmd, "gradient_wait") == "5.0"
+    assert _value(names["localization"].cmd, "odom_wait") == "5.0"
+    rt = _plan(tmp_path / "rt", "--mode", "realtime")
+    assert _value(next(p for p in rt.procs if p.name == "mdp_agent").cmd,
+                  "gradient_wait") is None  # realtime: the node's default
