@@ -61,6 +61,10 @@ def _live_run(launch, ros, bag: Path) -> None:
     assert "timeout" not in sim.output().lower() or "lost" not in sim.output(), sim.output()
     time.sleep(1.0)
     assert rec.stop(timeout=120) == 0, rec.output()[-2000:]  # a loaded machine: may drain slowly
+    # the live nodes go too: a live localization node still subscribed to the readings
+    # would let `play --wait-for-subscribers` start before the replay node matched
+    loc.stop()
+    drv.stop()
 
 
 def _replay(launch, ros, bag: Path, *play_args: str) -> dict[int, tuple]:
