@@ -23,6 +23,9 @@
     report_id_base: 0
     sensor_qos: best_effort
     max_pending: 64
+    wait_searchers: 0
+    wait_deciders: 0
+    match_timeout: 15.0
     detector: peakfit
     peak_threshold: 0.4
     peak_drop: 0.1

@@ -212,6 +212,43 @@ def wait_until_ready(executor: object, not_ready: Callable[[], list[str]], timeo
     return waiting
 
 
+class NodeStartGate:
+    """A :class:`msl_runtime.start_gate.StartGate` of ``node``, polled by a 0.1 s wall timer
+    until it opens; then ``on_open()`` runs once (from the timer) and the opening is
+    logged (a warning naming what was missing when the wait timed out)."""
+
+    def __init__(self, node: object, needs: list, timeout_s: float,
+                 on_open: Callable[[], None]) -> None:
+        from rclpy.clock import Clock, ClockType
+
+        from msl_runtime.start_gate import StartGate
+
+        self.gate = StartGate(needs, timeout_s)
+        self._node = node
+        self._timer = None
+        if not self.gate.is_open:
+            self._timer = node.create_timer(
+                0.1, lambda: self.poll() and on_open(),
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def poll(self) -> bool:
+        """True once the gate is open (the first True destroys the timer and logs)."""
+        if self._timer is None:
+            return True
+        if not self.gate.ready():
+            return False
+        self._node.destroy_timer(self._timer)
+        self._timer = None
+        g = self.gate
+        if g.timed_out:
+            self._node.get_logger().warning(
+                f"answering after {g.waited_s:.1f} s without every team match "
+                f"({'; '.join(g.timed_out)}): this run may not be reproducible")
+        else:
+            self._node.get_logger().info(f"team topics matched after {g.waited_s:.1f} s")
+        return True
+
+
 #: Executors :func:`make_executor` can build (``MSL_EXECUTOR`` environment variable).
 EXECUTORS = ("single", "events")
 

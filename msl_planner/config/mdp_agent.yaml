@@ -47,5 +47,7 @@
     return_home: true
     gradient_wait: 0.25
     sensor_qos: best_effort
+    wait_searchers: 0
+    match_timeout: 15.0
     resume_file: ''
     throttle_s: 2.0

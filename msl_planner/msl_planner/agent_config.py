@@ -75,6 +75,12 @@ class AgentConfig:
         sensor_qos: ``best_effort`` (accepts both kinds of publishers) or
             ``reliable`` (lockstep: a lost reading would stall a tick) for the
             pose and gradient subscriptions.
+        wait_searchers: writers of ``/sources/reported`` in the mission (msl-mission
+            sets it in lockstep; 0 = do not wait): the first pose is answered only once
+            the node's report subscription has matched that many and its decision
+            publishers the simulator's readers (so no report of the first ticks reaches
+            the agent late), or ``match_timeout`` wall s passed.
+        match_timeout: wall s the first answer waits for those matches at most.
         resume_file: a JSON file with the decisions and reports of an earlier run
             (written by msl-mission when it restarts the agent); "" = a fresh start.
         throttle_s: wall s between repeated warnings of one kind.
@@ -122,6 +128,8 @@ class AgentConfig:
     return_home: bool = True
     gradient_wait: float = 0.25
     sensor_qos: str = "best_effort"
+    wait_searchers: int = 0
+    match_timeout: float = 15.0
     resume_file: str = ""
     throttle_s: float = 2.0
 
@@ -136,7 +144,8 @@ class AgentConfig:
                 raise ParameterError(name, f"must be > 0, got {getattr(self, name)!r}")
         nonneg = ("boost_distance", "particles_max_age", "living_cost", "verify_min_ratio",
                   "verify_memory",
-                  "verify_snr", "stall_progress", "block_ahead", "backup_time", "gradient_wait")
+                  "verify_snr", "stall_progress", "block_ahead", "backup_time", "gradient_wait",
+                  "wait_searchers", "match_timeout")
         for name in nonneg:
             if not getattr(self, name) >= 0:
                 raise ParameterError(name, f"must be >= 0, got {getattr(self, name)!r}")

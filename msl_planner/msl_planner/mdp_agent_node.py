@@ -33,7 +33,7 @@ import time
 from collections import OrderedDict, deque
 
 import numpy as np
-from geometry_msgs.msg import PoseArray, PoseStamped, PoseWithCovarianceStamped, TwistStamped
+from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
@@ -41,12 +41,14 @@ from rclpy.node import Node
 
 from msl_interfaces.msg import GradientReading, SourceReport
 from msl_planner.agent_core import AgentConfig, Decision, MdpAgentCore, StepOutput, Target
+from msl_planner.agent_messages import decision_msg, gradient_sample, path_msg
 from msl_planner.targets import STATUS_OF, Outcome, load_resume
 from msl_planner.verify import GradientSample
 from msl_runtime import contract as C
 from msl_runtime import params as P
-from msl_runtime.msgconv import grid_from_msg, pose_xyyaw, set_pose
+from msl_runtime.msgconv import grid_from_msg, pose_xyyaw
 from msl_runtime.ros_common import (
+    NodeStartGate,
     Throttle,
     fast_publisher,
     from_time_msg,
@@ -54,6 +56,7 @@ from msl_runtime.ros_common import (
     spin_node,
     stamp_ns,
 )
+from msl_runtime.start_gate import Need
 
 NODE_NAME = "mdp_agent"
 #: SourceReport.status of each outcome (tests/test_mdp_agent_cli.py checks the constants)
@@ -64,19 +67,6 @@ UNTHROTTLED = ("plan", "confirm", "reject", "abandon", "queued", "look", "refine
 REPLAY_JUMP_NS = 1_000_000_000
 #: Gradient readings kept by stamp for their poses.
 MAX_READINGS = 64
-
-
-def gradient_sample(msg: GradientReading) -> GradientSample:
-    """The core's reading of a GradientReading; ValueError if the arrays disagree."""
-    rays = np.asarray(msg.concentration, dtype=float)
-    angles = np.asarray(msg.ray_angles, dtype=float)
-    if rays.shape != angles.shape or not np.all(np.isfinite(angles)):
-        raise ValueError(f"{rays.size} concentrations for {angles.size} ray angles")
-    if not (math.isfinite(msg.ray_length) and msg.ray_length > 0):
-        raise ValueError(f"ray_length {msg.ray_length}")
-    noise = float(msg.noise_std) if math.isfinite(msg.noise_std) else 0.0
-    return GradientSample(float(msg.center_concentration), rays, angles, float(msg.ray_length),
-                          noise)
 
 
 class MdpAgentNode(Node):
@@ -111,8 +101,8 @@ class MdpAgentNode(Node):
         self.pub_decision[Outcome.UNREACHABLE] = self.pub_decision[Outcome.REJECTED]
         sensor = qos(C.sensor_subscription(self.cfg.sensor_qos))
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
-        self.create_subscription(SourceReport, C.SOURCES_REPORTED.name, self._on_report,
-                                 qos(C.SOURCES_REPORTED.qos))
+        sub_rep = self.create_subscription(SourceReport, C.SOURCES_REPORTED.name,
+                                           self._on_report, qos(C.SOURCES_REPORTED.qos))
         self.create_subscription(PoseWithCovarianceStamped, C.POSE.name, self._on_pose, sensor)
         if self.cfg.verify:
             self.create_subscription(GradientReading, C.GRADIENT.name, self._on_gradient,
@@ -125,12 +115,25 @@ class MdpAgentNode(Node):
         if self.cfg.action_selection == "qmdp":
             self.create_subscription(PoseArray, C.PARTICLES.name, self._on_particles,
                                      qos(C.PARTICLES.qos))
+        self.gate = self._start_gate(sub_rep)
         self.get_logger().info(
             f"MDP agent {self.robot}: confirm radius {self.cfg.confirm_radius} m, thrust1 "
             f"{self.cfg.thrust1} m/s, |w| <= {self.cfg.max_turn_rate:.2f} rad/s, "
             f"{self.cfg.connectivity} moves, p_intended {self.cfg.p_intended}, "
             f"action selection {self.cfg.action_selection}, order {self.cfg.order}, "
             f"sensor check {'on' if self.cfg.verify else 'off'}")
+
+    def _start_gate(self, sub_rep: object) -> NodeStartGate:
+        """The first answer waits until the team's report writers and the simulator's
+        decision readers matched: see msl_runtime.start_gate."""
+        n = self.cfg.wait_searchers
+        conf, rej = (self.pub_decision[o] for o in (Outcome.CONFIRMED, Outcome.REJECTED))
+        return NodeStartGate(self, [
+            Need(f"writers of {C.SOURCES_REPORTED.name}", sub_rep.get_publisher_count, n),
+            Need(f"readers of {C.SOURCES_CONFIRMED.name}", conf.get_subscription_count,
+                 1 if n else 0),
+            Need(f"readers of {C.SOURCES_REJECTED.name}", rej.get_subscription_count,
+                 1 if n else 0)], self.cfg.match_timeout, on_open=self._drain)
 
     # ------------------------------------------------------------ logging
     def _log(self, level: str, key: str, text: str) -> None:
@@ -207,9 +210,15 @@ class MdpAgentNode(Node):
     def _drain(self) -> None:
         """Answer the waiting poses in order: each with the reading of its stamp, or
         without it once a newer pose waits or ``gradient_wait`` wall s passed."""
+        if not self.gate.poll():
+            return  # the poses wait (the simulator re-sends its first tick meanwhile)
         now = time.monotonic()
         while self._poses:
             st, msg, arrived = self._poses[0]
+            if self._answered(st):
+                self._poses.popleft()
+                self._step(msg, None)  # a re-sent pose: the same command again
+                continue
             reading = self._readings.pop(st, None) if self.cfg.verify else None
             if (self.cfg.verify and reading is None and len(self._poses) == 1
                     and now - arrived < self.cfg.gradient_wait):
@@ -220,14 +229,18 @@ class MdpAgentNode(Node):
                                                  f"{st * 1e-9:.2f} s: answering without it")
             self._step(msg, reading)
 
+    def _answered(self, st: int) -> bool:
+        """A pose stamped ``st`` ns was answered already (not a replay restart)."""
+        last = stamp_ns(self._last_cmd.header.stamp) if self._last_cmd is not None else -1
+        return last - REPLAY_JUMP_NS < st <= last
+
     def _step(self, msg: PoseWithCovarianceStamped, reading: GradientSample | None) -> None:
         stamp = msg.header.stamp
         st = stamp_ns(stamp)
-        last = stamp_ns(self._last_cmd.header.stamp) if self._last_cmd is not None else -1
-        if last - REPLAY_JUMP_NS < st <= last:
+        if self._answered(st):
             # a pose sent again (the simulator re-sends its first tick until every robot
             # answered): answer with the same command, do not act twice
-            if st == last:
+            if st == stamp_ns(self._last_cmd.header.stamp):
                 self.pub_cmd.publish(self._last_cmd)
             return
         try:
@@ -253,38 +266,13 @@ class MdpAgentNode(Node):
         for level, key, text in out.events:
             self._log(level, key, text)
         if out.path is not None:
-            self._publish_path(out.path, stamp)
+            self.pub_plan.publish(path_msg(out.path, stamp))
 
     # ------------------------------------------------------------ outputs
     def _publish_decision(self, d: Decision, stamp: object) -> None:
-        t = d.target
-        rep = SourceReport()
-        rep.header.stamp = stamp
-        rep.header.frame_id = C.MAP_FRAME
-        rep.status = STATUS[d.outcome]
-        rep.robot = self.robot
-        rep.id = self.decision_seq
-        rep.position.x, rep.position.y, rep.position.z = float(d.x), float(d.y), 0.0
-        rep.position_std = float(t.position_std)
-        rep.concentration = float(d.level if math.isfinite(d.level) else t.concentration)
-        rep.report_robot = t.report_robot
-        rep.report_id = int(t.report_id)
-        rep.reason = d.reason
+        self.pub_decision[d.outcome].publish(
+            decision_msg(d, stamp, self.robot, self.decision_seq))
         self.decision_seq += 1
-        self.pub_decision[d.outcome].publish(rep)
-
-    def _publish_path(self, xy: np.ndarray, stamp: object) -> None:
-        path = Path()
-        path.header.stamp = stamp
-        path.header.frame_id = C.MAP_FRAME
-        for i in range(xy.shape[0]):
-            ps = PoseStamped()
-            ps.header = path.header
-            nxt = xy[min(i + 1, xy.shape[0] - 1)] - xy[i] if xy.shape[0] > 1 else (1.0, 0.0)
-            yaw = math.atan2(float(nxt[1]), float(nxt[0])) if np.any(nxt) else 0.0
-            set_pose(ps.pose, xy[i, 0], xy[i, 1], yaw)
-            path.poses.append(ps)
-        self.pub_plan.publish(path)
 
 
 def main(args: list[str] | None = None) -> int:

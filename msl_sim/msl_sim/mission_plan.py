@@ -113,6 +113,14 @@ class MissionPlan:
                                for p in self.procs))
             sim.cmd += ["-p", f"wait_reporters:={_report_writers(searchers)}",
                         "-p", f"wait_deciders:={deciders}"]
+            # ... and every controller holds its first answer until its team topics
+            # matched (msl_runtime.start_gate): no report reaches a peer late
+            for p in self.procs:
+                if p.cmd[0] == "search-agent":
+                    p.cmd += ["-p", f"wait_searchers:={len(searchers)}",
+                              "-p", f"wait_deciders:={deciders}"]
+                elif p.name == "mdp_agent" and p.cmd[0] == "mdp-agent":
+                    p.cmd += ["-p", f"wait_searchers:={_report_writers(searchers)}"]
         if args.single_process:
             self._contain()
 

@@ -80,3 +80,17 @@ def test_lockstep_nodes_wait_for_their_tick_s_second_stream_not_a_wall_clock(tmp
     rt = _plan(tmp_path / "rt", "--mode", "realtime")
     assert _value(next(p for p in rt.procs if p.name == "mdp_agent").cmd,
                   "gradient_wait") is None  # realtime: the node's default
+
+
+@pytest.mark.parametrize(("search", "searchers", "reporters"),
+                         [(None, 2, 2), ("pso", 1, 1), ("lawnmower", 2, 2)])
+def test_lockstep_controllers_hold_their_first_answer_until_the_team_matched(
+        tmp_path, search, searchers, reporters):
+    plan = _plan(tmp_path, *(["--search", search] if search else []))
+    names = {p.name: p for p in plan.procs}
+    for p in (p for p in plan.procs if p.cmd[0] == "search-agent"):
+        assert _value(p.cmd, "wait_searchers") == str(searchers)
+        assert _value(p.cmd, "wait_deciders") == "1"
+    assert _value(names["mdp_agent"].cmd, "wait_searchers") == str(reporters)
+    rt = _plan(tmp_path / "rt", "--mode", "realtime")
+    assert all(_value(p.cmd, "wait_searchers") is None for p in rt.procs)

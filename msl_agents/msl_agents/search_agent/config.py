@@ -84,6 +84,13 @@ class _AgentParams:
     # respawn, so a restarted agent never reuses the ids of its previous life)
     sensor_qos: str = "best_effort"  # gradient and pose subscriptions: best_effort | reliable
     max_pending: int = 64  # ticks held at most while their gradient or pose is missing
+    # the first answer waits until the team's topics matched (msl-mission sets these in
+    # lockstep; 0 = do not wait): /sources/reported and /coverage_map with a writer and a
+    # reader in every search process, the simulator's and the MDP agents' readers of the
+    # reports, the MDP agents' /sources/confirmed writers (msl_runtime.start_gate)
+    wait_searchers: int = 0  # search processes of the mission, this one included
+    wait_deciders: int = 0  # MDP agents of the mission
+    match_timeout: float = 15.0  # wall s the first answer waits for those matches at most
     detector: str = "peakfit"  # peakfit | peak
     # the baseline peak detector (detector: peak)
     peak_threshold: float = 0.4  # concentration a peak must exceed
@@ -114,6 +121,11 @@ class _AgentParams:
             raise ParameterError("team_index", f"must be >= -1, got {self.team_index}")
         if self.seed < 0:
             raise ParameterError("seed", f"must be >= 0, got {self.seed}")
+        for name in ("wait_searchers", "wait_deciders"):
+            if getattr(self, name) < 0:
+                raise ParameterError(name, f"must be >= 0, got {getattr(self, name)}")
+        if not (math.isfinite(self.match_timeout) and self.match_timeout >= 0):
+            raise ParameterError("match_timeout", f"must be >= 0, got {self.match_timeout!r}")
         if not 0 <= self.report_id_base < 2**31:
             raise ParameterError("report_id_base", f"must be in [0, 2^31), got "
                                  f"{self.report_id_base}")

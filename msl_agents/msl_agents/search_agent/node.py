@@ -42,8 +42,17 @@ from msl_runtime import contract as C
 from msl_runtime import params as P
 from msl_runtime.grid import GridMap
 from msl_runtime.msgconv import grid_from_msg, grid_to_msg
-from msl_runtime.ros_common import Throttle, fast_publisher, from_time_msg, qos, spin_node, stamp_ns
+from msl_runtime.ros_common import (
+    NodeStartGate,
+    Throttle,
+    fast_publisher,
+    from_time_msg,
+    qos,
+    spin_node,
+    stamp_ns,
+)
 from msl_runtime.ros_common import to_time_msg as _time
+from msl_runtime.start_gate import Need
 
 #: /coverage_map publisher: latched like contract.COVERAGE_MAP, with a writer history
 #: deep enough that no publication is overwritten before every peer has it (a lost
@@ -87,14 +96,24 @@ class SearchAgentNode(Node):
             self.create_subscription(PoseWithCovarianceStamped, self._topic(robot, C.POSE),
                                      lambda m, i=i: self._on_pose(i, m), sensor)
         self.create_subscription(OccupancyGrid, C.MAP.name, self._on_map, qos(C.MAP.qos))
-        self.create_subscription(OccupancyGrid, C.COVERAGE_MAP.name, self._on_coverage,
-                                 qos(COVERAGE_SUB))
-        self.create_subscription(SourceReport, C.SOURCES_REPORTED.name,
-                                 lambda m: self._on_source(m, confirmed=False),
-                                 qos(C.SOURCES_REPORTED.qos))
-        self.create_subscription(SourceReport, C.SOURCES_CONFIRMED.name,
-                                 lambda m: self._on_source(m, confirmed=True),
-                                 qos(C.SOURCES_CONFIRMED.qos))
+        sub_cov = self.create_subscription(OccupancyGrid, C.COVERAGE_MAP.name,
+                                           self._on_coverage, qos(COVERAGE_SUB))
+        sub_rep = self.create_subscription(SourceReport, C.SOURCES_REPORTED.name,
+                                           lambda m: self._on_source(m, confirmed=False),
+                                           qos(C.SOURCES_REPORTED.qos))
+        sub_conf = self.create_subscription(SourceReport, C.SOURCES_CONFIRMED.name,
+                                            lambda m: self._on_source(m, confirmed=True),
+                                            qos(C.SOURCES_CONFIRMED.qos))
+        s, d = self.cfg.wait_searchers, self.cfg.wait_deciders
+        rep, cov = C.SOURCES_REPORTED.name, C.COVERAGE_MAP.name
+        self.gate = NodeStartGate(self, [  # see SearchAgentConfig.wait_searchers
+            Need(f"writers of {rep}", sub_rep.get_publisher_count, s),
+            Need(f"readers of {rep}", self.pub_rep.get_subscription_count,
+                 s + d + 1 if s else 0),  # + the simulator's referee
+            Need(f"writers of {cov}", sub_cov.get_publisher_count, s),
+            Need(f"readers of {cov}", self.pub_cov.get_subscription_count, s),
+            Need(f"writers of {C.SOURCES_CONFIRMED.name}", sub_conf.get_publisher_count, d)],
+            self.cfg.match_timeout, on_open=self._flush_waiting)
         self.get_logger().info(
             f"search agent {self.names} (team index {list(self.team_index)} of "
             f"{self.team_size}): strategy {self.cfg.strategy}, detector {self.cfg.detector}, "
@@ -122,6 +141,12 @@ class SearchAgentNode(Node):
                 self._warn("map_changed", "/map changed during the mission: keeping the first")
             return
         self.grid = gm
+        self._flush_waiting()
+
+    def _flush_waiting(self) -> None:
+        """Handle the ticks held until /map came and the team's topics matched."""
+        if self.grid is None or not self.gate.poll():
+            return
         waiting, self.waiting = self.waiting, []
         for tick in waiting:
             self._handle(tick)
@@ -201,7 +226,7 @@ class SearchAgentNode(Node):
                            "pose estimate or no reading of its stamp came")
                 self.stamps.pop(tick.stamp_ns, None)
                 continue
-            if self.grid is None:
+            if self.grid is None or not self.gate.poll():
                 self.waiting.append(tick)
                 del self.waiting[:-self.cfg.max_pending]
                 continue
