@@ -25,7 +25,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from enum import Enum
 from typing import Generic, NamedTuple, TypeVar
 
@@ -171,6 +171,44 @@ def run_lockstep(gate: LockstepGate, executor: object, publish: Callable[[], Non
             on_timeout()
         first = False
         advance()
+
+
+def run_realtime(period_s: float, spin: Callable[[float], None], publish: Callable[[], None],
+                 advance: Callable[[], None], ok: Callable[[], bool],
+                 clock: Callable[[], float] = time.monotonic) -> None:
+    """The simulator's realtime loop, while ``ok()``: ``publish()`` a tick's readings, then
+    ``advance()`` every ``period_s`` wall s with whatever commands came (``spin(timeout_s)``
+    runs the executor meanwhile, at most 0.1 s at a time), publishing the next tick
+    after each step while ``ok()``."""
+    publish()
+    next_t = clock() + period_s
+    while ok():
+        remaining = next_t - clock()
+        if remaining > 0:
+            spin(min(remaining, 0.1))
+            continue
+        next_t += period_s
+        advance()
+        if ok():
+            publish()
+
+
+class OncePer:
+    """Remembers the last ``size`` keys seen; :meth:`first` is True the first time a key
+    comes (e.g. a (robot, stamp) pose estimate: a re-sent tick's answer is scored once)."""
+
+    def __init__(self, size: int) -> None:
+        self.size = max(int(size), 1)
+        self._seen: dict[Hashable, None] = {}  # insertion ordered: the oldest first
+
+    def first(self, key: Hashable) -> bool:
+        """True if ``key`` was not among the last ``size`` keys (it is remembered now)."""
+        if key in self._seen:
+            return False
+        self._seen[key] = None
+        if len(self._seen) > self.size:
+            del self._seen[next(iter(self._seen))]
+        return True
 
 
 class StampedEvents(Generic[T]):

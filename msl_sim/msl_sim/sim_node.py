@@ -34,9 +34,9 @@ from msl_runtime.ros_common import (
     stamp_ns,
     wait_until_ready,
 )
+from msl_sim import lockstep as LS
 from msl_sim.batch import BatchSim
 from msl_sim.config import NODE_NAME, SimConfig
-from msl_sim.lockstep import LockstepGate, Offer, StampedEvents, run_lockstep
 from msl_sim.referee import Referee, Termination, summary_line
 from msl_sim.scenario import find_scenario, load_scenario
 from msl_sim.sim_messages import SimMessages
@@ -72,19 +72,18 @@ class SimNode(Node):
         self.timeout = m.lockstep_timeout if self.cfg.lockstep_timeout < 0 \
             else self.cfg.lockstep_timeout
         lost_after = m.lost_after if self.cfg.lost_after < 0 else self.cfg.lost_after
-        self.gate = LockstepGate(len(self.robots), lost_after, self.cfg.mode == "lockstep")
+        self.gate = LS.LockstepGate(len(self.robots), lost_after, self.cfg.mode == "lockstep")
         self.referee = Referee(self.world, self.robots, m.confirm_radius, m.coverage_goal,
                                m.max_time)
-        self.reports: StampedEvents[SourceReport] = StampedEvents(C.REPORT_LAG_S)
-        self.decisions: StampedEvents[SourceReport] = StampedEvents(C.CONFIRM_LAG_S)
+        self.reports: LS.StampedEvents[SourceReport] = LS.StampedEvents(C.REPORT_LAG_S)
+        self.decisions: LS.StampedEvents[SourceReport] = LS.StampedEvents(C.CONFIRM_LAG_S)
         self.source_writers = [(C.SOURCES_REPORTED, self.cfg.wait_reporters)] + [
             (t, self.cfg.wait_deciders) for t in (C.SOURCES_CONFIRMED, C.SOURCES_REJECTED)]
-        self.poses: StampedEvents[tuple] = StampedEvents(C.REPORT_LAG_S)  # scored once due
+        self.poses: LS.StampedEvents[tuple] = LS.StampedEvents(C.REPORT_LAG_S)  # scored when due
         self.msgs = SimMessages(self.world, self.robots, self.cfg.perfect_localization)
-        self.tick = 0
-        self.state = MissionStatus.STATE_WAITING
+        self.tick, self.state = 0, MissionStatus.STATE_WAITING
         self.truth_by_stamp: dict[int, np.ndarray] = {}
-        self.poses_seen: dict[tuple[int, int], None] = {}  # (robot, stamp ns) scored
+        self.poses_seen = LS.OncePer(60 * len(self.robots))  # (robot, stamp ns) scored
         self.throttle = Throttle(2.0)
         self.wall_start = time.monotonic()
         self.finished, self.lockstep_timeouts = False, 0  # ticks closed by the timeout
@@ -153,25 +152,22 @@ class SimNode(Node):
     def _on_cmd(self, r: int, msg: TwistStamped) -> None:
         res = self.gate.offer(r, stamp_ns(msg.header.stamp), msg.twist.linear.x,
                               msg.twist.angular.z)
-        if res == Offer.NON_FINITE and self.throttle(f"cmd_nan_{r}"):
+        if res == LS.Offer.NON_FINITE and self.throttle(f"cmd_nan_{r}"):
             self.get_logger().warning(f"dropping non-finite cmd_vel of {self.robots[r]}")
-        elif res == Offer.REVIVED:
+        elif res == LS.Offer.REVIVED:
             self.get_logger().info(f"{self.robots[r]} speaks again: waiting for it")
 
     def _on_pose(self, r: int, msg: PoseWithCovarianceStamped) -> None:
         key = (r, stamp_ns(msg.header.stamp))
-        if key in self.poses_seen:  # the same estimate again (a re-sent tick): scored once
+        if not self.poses_seen.first(key):  # the same estimate again (a re-sent tick)
             return
-        self.poses_seen[key] = None
-        if len(self.poses_seen) > 60 * len(self.robots):
-            del self.poses_seen[next(iter(self.poses_seen))]
         truth = self.truth_by_stamp.get(key[1])
         x, y = msg.pose.pose.position.x, msg.pose.pose.position.y
         if truth is not None and math.isfinite(x) and math.isfinite(y):  # arrival order and
             self.poses.offer(from_time_msg(msg.header.stamp),  # the last ticks do not matter
                              (self.robots[r], (x, y), (truth[r, 0], truth[r, 1])))
 
-    def _on_source(self, events: StampedEvents[SourceReport], msg: SourceReport) -> None:
+    def _on_source(self, events: LS.StampedEvents[SourceReport], msg: SourceReport) -> None:
         """Reports, confirmations and rejections wait in ``events`` until their lag passed."""
         if not (math.isfinite(msg.position.x) and math.isfinite(msg.position.y)):
             if self.throttle("source_nan"):
@@ -268,23 +264,15 @@ class SimNode(Node):
         self.state = MissionStatus.STATE_RUNNING
         self.wall_start = time.monotonic()
         self._publish_status()
+        going = lambda: rclpy.ok(context=self.context) and not self.finished  # noqa: E731
         if self.cfg.mode == "lockstep":
-            run_lockstep(self.gate, ex, self._publish_readings, self._send_readings, self._advance,
-                         lambda: rclpy.ok(context=self.context) and not self.finished,
-                         self.timeout, self.cfg.start_timeout, self._timed_out)
+            LS.run_lockstep(self.gate, ex, self._publish_readings, self._send_readings,
+                            self._advance, going, self.timeout, self.cfg.start_timeout,
+                            self._timed_out)
         else:
-            period = self.dt / self.cfg.realtime_factor
-            self._publish_readings()
-            next_t = time.monotonic() + period
-            while rclpy.ok(context=self.context) and not self.finished:
-                remaining = next_t - time.monotonic()
-                if remaining > 0:
-                    ex.spin_once(timeout_sec=min(remaining, 0.1))
-                    continue
-                next_t += period
-                self._advance()
-                if not self.finished:
-                    self._publish_readings()
+            LS.run_realtime(self.dt / self.cfg.realtime_factor,
+                            lambda t: ex.spin_once(timeout_sec=t), self._publish_readings,
+                            self._advance, going)
         while not self.cfg.exit_on_finish and rclpy.ok(context=self.context):
             ex.spin_once(timeout_sec=0.1)
 

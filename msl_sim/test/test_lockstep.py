@@ -131,3 +131,37 @@ def test_awaiting_the_first_tick_resends_its_readings_until_every_robot_answered
     g.open(1)
     assert not await_answers(g, spin, lambda: None, 0.5, clock=lambda: clock[0])
     assert clock[0] == 2.5  # gave up 0.5 s after it opened (at 2.0)
+
+
+def test_realtime_loop_steps_once_per_period_and_publishes_after_each_step():
+    from msl_sim.lockstep import run_realtime
+
+    clock = {"t": 0.0}
+    events: list[tuple[str, float]] = []
+
+    def spin(timeout: float) -> None:
+        assert 0 < timeout <= 0.1
+        clock["t"] += timeout
+
+    def advance() -> None:
+        events.append(("advance", round(clock["t"], 6)))
+
+    def publish() -> None:
+        events.append(("publish", round(clock["t"], 6)))
+
+    run_realtime(0.25, spin, publish, advance,
+                 ok=lambda: sum(e[0] == "advance" for e in events) < 3,
+                 clock=lambda: clock["t"])
+    assert [e[0] for e in events] == ["publish", "advance", "publish", "advance", "publish",
+                                      "advance"]  # no publish once the mission is over
+    steps = [t for kind, t in events if kind == "advance"]
+    assert steps == pytest.approx([0.25, 0.5, 0.75])
+
+
+def test_once_per_scores_a_key_once_and_forgets_the_oldest():
+    from msl_sim.lockstep import OncePer
+
+    seen = OncePer(2)
+    assert seen.first((0, 10)) and not seen.first((0, 10))
+    assert seen.first((1, 10)) and seen.first((0, 20))  # (0, 10) is forgotten now
+    assert seen.first((0, 10))
