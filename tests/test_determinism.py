@@ -2,10 +2,12 @@
 from the wall-clock fields, with perfect localization and with the particle filter.
 
 Two full missions per case (the real ROS graph: simulator, localization node, one
-scripted search agent per robot, MDP agent), compared after dropping
-``wall_time_s`` and ``ticks_per_s``. A lockstep timeout (a tick closed before
-every answer came) would make a run depend on the machine's load: both runs must
-have none, so a failure says whether the graph or the machine diverged.
+search-agent process per robot running the default evolved team, MDP agent), compared
+after dropping ``wall_time_s`` and ``ticks_per_s``. A lockstep timeout (a tick closed
+before every answer came) would make a run depend on the machine's load: both runs
+must have none, so a failure says whether the graph or the machine diverged. The
+controllers hold their first answer until their team topics matched
+(``msl_runtime.start_gate``), so a report never arrives after its lag.
 """
 
 from __future__ import annotations
