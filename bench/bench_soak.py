@@ -76,12 +76,19 @@ def rss_kib(pid: int) -> int | None:
 
 
 class RssSampler(threading.Thread):
-    """Samples the RSS of every process listed in ``processes.json`` every ``every`` s."""
+    """Samples the RSS of every process listed in ``processes.json`` every ``every`` s.
+
+    ``samples`` are taken while the mission runs; ``ended`` once the simulator wrote
+    ``report.json`` (the mission is over: the simulator then draws mission.png with
+    matplotlib, about +20–40 MiB once, and msl-mission stops the recorder, which
+    finishes the bag). Growth is judged on ``samples`` only: what a process holds
+    while it works, not what one end-of-run step allocates."""
 
     def __init__(self, out: Path, every: float) -> None:
         super().__init__(daemon=True)
         self.out, self.every = out, every
         self.samples: list[tuple[float, dict[str, int]]] = []
+        self.ended: list[tuple[float, dict[str, int]]] = []
         self.cpu: dict[str, float] = {}  # CPU s of each process at its last sample
         self.stop = threading.Event()
 
@@ -92,16 +99,20 @@ class RssSampler(threading.Thread):
                 procs = json.loads((self.out / "processes.json").read_text())
             except (OSError, ValueError):
                 continue
+            done = (self.out / "report.json").exists()
             row = {name: rss_kib(p["pid"]) for name, p in procs.items() if p.get("pid")}
-            self.samples.append((time.monotonic() - t0, {k: v for k, v in row.items() if v}))
+            (self.ended if done else self.samples).append(
+                (time.monotonic() - t0, {k: v for k, v in row.items() if v}))
             for name, p in procs.items():
                 c = cpu_s(p["pid"]) if p.get("pid") else None
                 if c is not None:
                     self.cpu[name] = c
 
 
-def growth(samples: list[tuple[float, dict[str, int]]], warmup: float) -> dict[str, dict]:
-    """Per process: RSS (MiB) at the end of the warm-up fraction and at the end, growth %."""
+def growth(samples: list[tuple[float, dict[str, int]]], warmup: float,
+           ended: list[tuple[float, dict[str, int]]] | None = None) -> dict[str, dict]:
+    """Per process: RSS (MiB) at the end of the warm-up fraction and at the end of the
+    mission, growth %; with ``ended`` also the peak after the mission ended."""
     if not samples:
         return {}
     t_end = samples[-1][0]
@@ -115,6 +126,9 @@ def growth(samples: list[tuple[float, dict[str, int]]], warmup: float) -> dict[s
         out[name] = {"rss_after_warmup_mib": round(first / 1024, 1),
                      "rss_end_mib": round(last / 1024, 1), "rss_peak_mib": round(peak / 1024, 1),
                      "growth_pct": round(100.0 * (last - first) / first, 2)}
+        after_end = [s[name] for _, s in (ended or []) if name in s]
+        if after_end:
+            out[name]["rss_peak_after_end_mib"] = round(max(after_end) / 1024, 1)
     return out
 
 
@@ -141,6 +155,7 @@ def run(agents: int, ticks: int, out: Path, every: float, warmup: float,
     out.mkdir(parents=True, exist_ok=True)
     scn = soak_scenario(agents, ticks, out / "soak_scenario.yaml")
     mission = out / "mission"
+    (mission / "report.json").unlink(missing_ok=True)  # a previous run's: not ended yet
     sampler = RssSampler(mission, every)
     uptime0 = os.getloadavg()
     t0 = time.monotonic()
@@ -159,7 +174,10 @@ def run(agents: int, ticks: int, out: Path, every: float, warmup: float,
            "late_messages": rep["late_messages"], "lost_robots": rep["lost_robots"],
            "restarts": rep.get("restarts", []), "recorder_loss_total": sum(loss.values()),
            "recorder_loss": {k: v for k, v in loss.items() if v},
-           "rss": growth(sampler.samples, warmup), "samples": len(sampler.samples),
+           "rss": growth(sampler.samples, warmup, sampler.ended),
+           "samples": len(sampler.samples), "samples_after_end": len(sampler.ended),
+           "rss_series_mib": [[round(t, 1), {k: round(v / 1024, 1) for k, v in row.items()}]
+                              for t, row in sampler.samples + sampler.ended],
            "cpu_ms_per_tick": {k: round(1000.0 * v / max(rep["ticks"], 1), 2)
                                for k, v in sorted(sampler.cpu.items())},
            "loadavg_start": uptime0, "loadavg_end": os.getloadavg(),
@@ -189,10 +207,12 @@ def main() -> int:
           f"{res['late_messages']}, lost robots {res['lost_robots']}, restarts "
           f"{len(res['restarts'])}, recorder loss {res['recorder_loss_total']} "
           f"{res['recorder_loss'] or ''}")
-    print("  RSS after warm-up -> end (peak), growth:")
+    print("  RSS after warm-up -> end of the mission (peak), growth; peak after the end:")
     for name, g in sorted(res["rss"].items()):
+        late = g.get("rss_peak_after_end_mib")
         print(f"    {name:16s} {g['rss_after_warmup_mib']:7.1f} -> {g['rss_end_mib']:7.1f} MiB "
-              f"(peak {g['rss_peak_mib']:.1f}), {g['growth_pct']:+.1f} %")
+              f"(peak {g['rss_peak_mib']:.1f}), {g['growth_pct']:+.1f} %"
+              + (f"; after the end {late:.1f}" if late is not None else ""))
     print("  CPU per tick (ms, start-up included): " + ", ".join(
         f"{k} {v:.1f}" for k, v in res["cpu_ms_per_tick"].items()))
     print(f"  {out / 'soak.json'}")
