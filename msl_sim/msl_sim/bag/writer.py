@@ -21,6 +21,10 @@ after a crash): its unfinished files are recovered first
 (:func:`msl_sim.bag.mcapfile.recover_file`), then writing goes on in the next
 file, and ``metadata.yaml`` lists them all.
 
+Memory: the ``mcap`` writer keeps one index per chunk for the summary; those
+are kept in a temporary file instead (:mod:`msl_sim.bag.chunk_spill`), so a
+long recording's memory does not grow with its number of chunks.
+
 Crash safety: the current chunk is closed and written out at least every
 ``flush_period_s`` (default 0.5 s of the writer's clock). A process killed
 with SIGKILL therefore loses at most the messages of the last flush period;
@@ -40,6 +44,7 @@ from pathlib import Path
 
 from mcap.writer import Writer
 
+from msl_sim.bag.chunk_spill import ChunkIndexSpill
 from msl_sim.bag.errors import BagError
 from msl_sim.bag.mcapfile import COMPRESSIONS, LIBRARY, PROFILE, McapFile, recover_file
 from msl_sim.bag.metadata import (
@@ -180,6 +185,7 @@ class BagWriter:
         self._mcap = Writer(self._stream, chunk_size=self.chunk_size,
                             compression=COMPRESSIONS[self.compression], enable_crcs=True)
         self._mcap.start(profile=PROFILE, library=LIBRARY)
+        self._spill = ChunkIndexSpill(self._mcap)  # bounded memory: chunk indexes on disk
         self._schemas = {}
         self._start_ns: int | None = None
         self._end_ns: int | None = None
@@ -212,7 +218,9 @@ class BagWriter:
         self._mcap.flush()
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata(
             merge_metadata(self._done, self._compression_tag()))})
+        self._spill.restore()
         self._mcap.finish()
+        self._spill.close()
         self._stream.flush()
         os.fsync(self._stream.fileno())
         self._stream.close()
@@ -304,6 +312,8 @@ class BagWriter:
             publish_time=log_time_ns if publish_time_ns is None else max(0, int(publish_time_ns)),
             sequence=int(sequence) & 0xFFFFFFFF,
         )
+        if self._spill.in_memory:  # add_message closed a full chunk
+            self._spill.spill()
         t.info.message_count += 1
         if self._start_ns is None or log_time_ns < self._start_ns:
             self._start_ns = log_time_ns
@@ -331,6 +341,7 @@ class BagWriter:
         if not self._dirty:
             return
         self._mcap.flush()
+        self._spill.spill()
         self._dirty = False
         self.flush_count += 1
 
