@@ -33,6 +33,10 @@ import numpy as np
 
 T = TypeVar("T")
 
+#: At a tick's deadline, up to this many zero-timeout spins per awaited robot
+#: take answers that were already delivered (other topics' callbacks interleave).
+DRAIN_SPINS_PER_ROBOT = 8
+
 
 class Offer(str, Enum):
     """What :meth:`LockstepGate.offer` did with a command."""
@@ -136,18 +140,32 @@ def await_answers(gate: LockstepGate, spin: Callable[[float], None], send: Calla
     ``send()`` (re-publish the tick's readings) every ``resend_s`` s. The simulator
     re-sends its first tick until every robot answered it: a node that started late
     (or had no map yet) then sees the same first reading as in any other run.
+
+    At the deadline, answers already delivered to the process but not yet taken
+    (``spin`` takes one callback per call) are drained with ``spin(0.0)`` before
+    the tick is declared timed out: a process that was not scheduled for a while
+    finds every answer queued at once, and that is not a timeout.
     """
     now = clock()
     deadline, resend = now + wait_s, now + resend_s
     while gate.waiting().any():
         if now >= deadline:
-            return False
+            return _drain(gate, spin)
         if now >= resend:
             send()
             resend = now + resend_s
         spin(max(min(deadline, resend) - now, 0.0))
         now = clock()
     return True
+
+
+def _drain(gate: LockstepGate, spin: Callable[[float], None]) -> bool:
+    """Take queued answers without waiting; True when none is awaited any more."""
+    for _ in range(DRAIN_SPINS_PER_ROBOT * max(1, int(gate.waiting().sum())) + 1):
+        if not gate.waiting().any():
+            return True
+        spin(0.0)
+    return not gate.waiting().any()
 
 
 def run_lockstep(gate: LockstepGate, executor: object, publish: Callable[[], None],

@@ -133,6 +133,47 @@ def test_awaiting_the_first_tick_resends_its_readings_until_every_robot_answered
     assert clock[0] == 2.5  # gave up 0.5 s after it opened (at 2.0)
 
 
+def test_answers_queued_at_the_deadline_are_taken_before_the_tick_times_out():
+    from msl_sim.lockstep import await_answers
+
+    g = LockstepGate(3, lost_after=5)
+    g.open(0)
+    clock = [0.0]
+    queue: list[int] = []
+
+    def spin(timeout: float) -> None:
+        if clock[0] < 5.0:  # the process is not scheduled for the whole timeout...
+            clock[0] = 6.0
+            queue.extend([0, 1, 2])  # ...and finds every answer queued at once
+            return
+        if queue:  # one callback per spin, as Executor.spin_once
+            g.offer(queue.pop(0), 0, 0.1, 0.0)
+        else:
+            clock[0] += timeout
+
+    assert await_answers(g, spin, lambda: None, 5.0, clock=lambda: clock[0])
+    assert not g.waiting().any()
+
+
+def test_a_robot_that_never_answers_still_times_out_after_the_drain():
+    from msl_sim.lockstep import await_answers
+
+    g = LockstepGate(2, lost_after=5)
+    g.open(0)
+    clock = [0.0]
+    spins: list[float] = []
+
+    def spin(timeout: float) -> None:
+        spins.append(timeout)
+        clock[0] += timeout
+        if len(spins) == 1:
+            g.offer(0, 0, 0.1, 0.0)
+
+    assert not await_answers(g, spin, lambda: None, 1.0, clock=lambda: clock[0])
+    assert g.waiting().tolist() == [False, True]
+    assert clock[0] == 1.0 and spins.count(0.0) >= 1  # bounded drain, no waiting
+
+
 def test_realtime_loop_steps_once_per_period_and_publishes_after_each_step():
     from msl_sim.lockstep import run_realtime
 
