@@ -276,10 +276,11 @@ class SimNode(Node):
         while not self.cfg.exit_on_finish and rclpy.ok(context=self.context):
             ex.spin_once(timeout_sec=0.1)
 
-    def _timed_out(self) -> None:  # a tick closed without every live robot's answer (a run
-        self.lockstep_timeouts += 1  # with timeouts is not reproducible, so say so)
+    def _timed_out(self) -> None:  # a tick closed without every live robot's answer: say so
+        self.lockstep_timeouts += 1
         if self.throttle("lockstep_timeout"):
-            self.get_logger().warning(f"tick {self.tick}: lockstep timeout")
+            late = [n for n, w in zip(self.robots, self.gate.waiting(), strict=True) if w]
+            self.get_logger().warning(f"tick {self.tick}: lockstep timeout, no answer from {late}")
 
     def finish_early(self) -> None:
         """On SIGINT/SIGTERM: write the report of the mission so far."""

@@ -90,7 +90,7 @@ def test_minimal_scenario_gets_design_defaults():
     m = scn.mission
     assert (m.dt, m.max_time, m.confirm_radius, m.attenuation, m.coverage_goal) == (
         0.1, 600.0, 1.0, 0.1, 0.95)
-    assert (m.lockstep_timeout, m.lost_after) == (0.5, 10)
+    assert (m.lockstep_timeout, m.lost_after) == (2.0, 10)
 
 
 def test_grid_row_zero_is_the_southern_most_line():

@@ -181,7 +181,7 @@ def parse_mission(v: Validator, data: Mapping) -> MissionSpec:
         confirm_radius=v.number(md, "confirm_radius", "mission", 1.0, positive=True),
         attenuation=v.number(md, "attenuation", "mission", 0.1, nonneg=True, upper=1.0),
         coverage_goal=v.number(md, "coverage_goal", "mission", 0.95, positive=True, upper=1.0),
-        lockstep_timeout=v.number(md, "lockstep_timeout", "mission", 0.5, positive=True),
+        lockstep_timeout=v.number(md, "lockstep_timeout", "mission", 2.0, positive=True),
         lost_after=v.integer(md, "lost_after", "mission", 10, minimum=1),
     )
 
