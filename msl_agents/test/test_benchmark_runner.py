@@ -11,6 +11,7 @@ from msl_agents.benchmark.runner import MissionBatch, run_mission, with_team
 from msl_agents.search.base import Detection, SearchObs, SourceDetector
 from msl_agents.search.lagged import Lagged, TeamCoverage, stamp_s
 from msl_runtime import contract as C
+from msl_runtime.errors import ParameterError
 from msl_sim.scenario import parse_scenario
 
 MAP = "\n".join(["#" * 14] + ["#" + "." * 12 + "#"] * 8 + ["#" * 14]) + "\n"
@@ -178,3 +179,11 @@ def test_lagged_queue_releases_what_the_simulators_queue_releases():
             a.offer(s, k)
             b.offer(s, k)
         assert a.due(t) == b.due(t)
+
+
+def test_the_mdp_agents_serving_order_reaches_its_core():
+    batch = MissionBatch(small(), [("lawnmower", 1, {})], 1, mdp_order="nearest")
+    assert batch._mdp_core().cfg.order == "nearest"
+    assert MissionBatch(small(), [("lawnmower", 1, {})], 1)._mdp_core().cfg.order == "fifo"
+    with pytest.raises(ParameterError, match="order"):
+        MissionBatch(small(), [("lawnmower", 1, {})], 1, mdp_order="random")._mdp_core()

@@ -102,11 +102,13 @@ class MissionBatch:
         detector: name for :func:`msl_agents.search.detectors.make_detector`, or a
             callable returning a fresh :class:`SourceDetector` (one per group).
         max_ticks: stop after this many ticks (0: the scenario's max_time).
+        mdp_order: the MDP agent's serving order, ``fifo`` (default, §7.2) or
+            ``nearest`` (its ``order`` parameter).
     """
 
     def __init__(self, scenario: Any, groups: list[tuple[str, int, dict]], seed: int,
                  localization: str = "perfect", detector: str | Any = DEFAULT_DETECTOR,
-                 max_ticks: int = 0) -> None:
+                 max_ticks: int = 0, mdp_order: str = "fifo") -> None:
         from msl_sim.batch import BatchSim
         from msl_sim.lockstep import StampedEvents
         from msl_sim.referee import Referee
@@ -117,6 +119,7 @@ class MissionBatch:
         self.scn = scenario
         self.seed = int(seed)
         self.localization = localization
+        self.mdp_order = mdp_order
         self.world = World(scenario)
         self.names = scenario.robot_names()
         self.n_search = scenario.robots.search_agents
@@ -186,7 +189,7 @@ class MissionBatch:
         s = self.scn
         core = MdpAgentCore(AgentConfig(confirm_radius=s.mission.confirm_radius,
                                         thrust1=s.robots.thrust1, turn_step=s.robots.turn_step,
-                                        dt=s.mission.dt))
+                                        dt=s.mission.dt, order=self.mdp_order))
         core.set_map(self.world.grid_map)
         return core
 
@@ -391,7 +394,7 @@ class MissionBatch:
 
 def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "perfect",
                 detector: str = DEFAULT_DETECTOR, max_ticks: int = 0,
-                strategy_kwargs: dict | None = None) -> dict[str, Any]:
+                strategy_kwargs: dict | None = None, mdp_order: str = "fifo") -> dict[str, Any]:
     """One mission exactly as the ROS graph runs it (W = 1); its report dict.
 
     ``scenario`` is a :class:`msl_sim.scenario.Scenario`, a shipped name or a
@@ -402,5 +405,5 @@ def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "pe
 
         scenario = load_scenario(find_scenario(scenario))
     batch = MissionBatch(scenario, [(strategy, 1, strategy_kwargs or {})], seed,
-                         localization, detector, max_ticks)
+                         localization, detector, max_ticks, mdp_order)
     return batch.run()[0]
