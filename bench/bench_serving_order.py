@@ -52,8 +52,23 @@ def one(family: str, seed: int, order: str, strategy: str, localization: str) ->
         "targets_unreachable": rep["targets_unreachable"],
         "false_confirmations": rep["false_confirmations"],
         "reasons": sorted({e["reason"] for e in rep["rejections"]}),
+        "max_waiting": max_waiting(src, rep["sim_time_s"]),
         "cpu_s": round(time.process_time() - t0, 1),
     }
+
+
+def max_waiting(sources: list[dict[str, Any]], end_s: float) -> int:
+    """Most sources reported and not yet confirmed at one time (> 1: the order can matter)."""
+    ev = []
+    for s in sources:
+        if s["reported_at_s"] is not None:
+            ev.append((s["reported_at_s"], 1))
+            ev.append((s["confirmed_at_s"] if s["confirmed_at_s"] is not None else end_s, -1))
+    best = cur = 0
+    for _, d in sorted(ev):  # at equal times a confirmation (-1) comes first
+        cur += d
+        best = max(best, cur)
+    return best
 
 
 def summary(runs: list[dict[str, Any]]) -> str:
@@ -63,7 +78,8 @@ def summary(runs: list[dict[str, Any]]) -> str:
     both = [s for s in seeds if all(by.get((o, s), {}).get("success") for o in ORDERS)]
     lines = ["| order | success [95 % CI] | median T all, s (worlds both solved: "
              f"{len(both)}) | confirmed / sources | reported, never confirmed | rejected "
-             "| unreachable | false confirmations |", "|---|---|---|---|---|---|---|---|"]
+             "| unreachable | false confirmations | worlds with > 1 waiting |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for o in ORDERS:
         rs = [by[(o, s)] for s in seeds if (o, s) in by]
         k = sum(r["success"] for r in rs)
@@ -76,7 +92,8 @@ def summary(runs: list[dict[str, Any]]) -> str:
             f"| {sum(r['left_reported_unconfirmed'] for r in rs)} "
             f"| {sum(r['reports_rejected'] for r in rs)} "
             f"| {sum(r['targets_unreachable'] for r in rs)} "
-            f"| {sum(r['false_confirmations'] for r in rs)} |")
+            f"| {sum(r['false_confirmations'] for r in rs)} "
+            f"| {sum(r['max_waiting'] > 1 for r in rs)} |")
     return "\n".join(lines)
 
 
@@ -84,7 +101,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--family", default="warehouse")
     ap.add_argument("--seeds", type=int, default=10, help="generator seeds 0..N-1")
-    ap.add_argument("--strategy", default="enn")
+    ap.add_argument("--strategy", default="enn", help="search strategy of the team")
     ap.add_argument("--localization", choices=("perfect", "pf"), default="perfect")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path)
@@ -101,7 +118,7 @@ def main() -> None:
         print(f"  seed {r['seed']:2d} {r['order']:8s} success {r['success']!s:5s} "
               f"T {r['time_all_sources_s']}  {r['sources_confirmed']}/{r['sources_total']} "
               f"left {r['left_reported_unconfirmed']} rej {r['reports_rejected']} "
-              f"unreach {r['targets_unreachable']} {r['reasons']}")
+              f"unreach {r['targets_unreachable']} waiting<={r['max_waiting']} {r['reasons']}")
     if a.out:
         a.out.mkdir(parents=True, exist_ok=True)
         (a.out / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in runs))
