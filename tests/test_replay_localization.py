@@ -19,6 +19,7 @@ bursts.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -114,13 +115,18 @@ def test_replayed_localization_answers_every_reading_with_the_live_pose(launch, 
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from rclpy.serialization import deserialize_message
 
+    from msl_interfaces.msg import BeaconRanges
     from msl_sim.bag.reader import BagReader
 
     bag = tmp_path / "live"
     _live_run(launch, ros, bag)
     r = BagReader(bag)
-    readings = [m for m in r.messages(topics=["/agent_0/beacons"])]
-    assert len(readings) == TICKS
+    stamps = Counter(_stamp(deserialize_message(m.data, BeaconRanges))
+                     for m in r.messages(topics=["/agent_0/beacons"]))
+    assert len(stamps) == TICKS  # one reading per tick...
+    # ...and only the first tick's may come twice: the simulator re-sends it until every
+    # robot answered (first-tick handshake; seen on a loaded machine)
+    assert {s for s, n in stamps.items() if n > 1} <= {min(stamps)}
     live = {}
     for m in r.messages(topics=["/agent_0/pose"]):
         msg = deserialize_message(m.data, PoseWithCovarianceStamped)
