@@ -210,8 +210,15 @@ class BatchSim:
         # Map edge and obstacles do not depend on the other robots: all at once.
         moved = wd.is_free(target) & ~wd.segment_blocked(self.pose[..., :2], target)  # (W, R)
         min_sep = 2.0 * wd.radius
-        if R > 1 and self._robots_may_meet(target, min_sep):
-            for r in range(R):  # robots in index order: r sees the new positions of robots < r
+        involved = self._robots_may_meet(target, min_sep) if R > 1 else None
+        if involved is not None:
+            # robots that can meet no one move on the map check alone, in bulk; the others
+            # in index order (r sees the new positions of robots < r)
+            alone = ~involved
+            if np.count_nonzero(alone):
+                self.pose[:, alone, :2] = np.where(moved[:, alone, None], target[:, alone],
+                                                   self.pose[:, alone, :2])
+            for r in np.flatnonzero(involved).tolist():
                 p = self.pose[:, r, :2]
                 q = target[:, r]
                 others = self.pose[:, np.arange(R) != r, :2]  # (W, R-1, 2)
@@ -249,19 +256,24 @@ class BatchSim:
         executed[..., 0], executed[..., 1] = v, omega
         return StepResult(moved, odom_delta, executed, current)
 
-    def _robots_may_meet(self, target: np.ndarray, min_sep: float) -> bool:
-        """Whether any two robots of any world could end this tick closer than ``min_sep``.
+    def _robots_may_meet(self, target: np.ndarray, min_sep: float) -> np.ndarray | None:
+        """The robots that could end this tick closer than ``min_sep`` to another robot of
+        their world: (R,) bool over all worlds, or None when no pair of any world can.
 
         Exact pre-check: robots i, j can only conflict if |p_i − p_j| < min_sep
         + |step_i| + |step_j|. When no pair can, the ordered per-robot loop
-        would abort nothing and is skipped.
+        would abort nothing and is skipped; a robot in no such pair (with a margin
+        of 1 µm against rounding) can neither be stopped nor stop another, so only
+        the others need the ordered loop.
         """
         p = self.pose[..., :2]
         reach = np.hypot(target[..., 0] - p[..., 0], target[..., 1] - p[..., 1])  # (W, R)
         diff = p[:, :, None, :] - p[:, None, :, :]
         gap = np.hypot(diff[..., 0], diff[..., 1]) - reach[:, :, None] - reach[:, None, :]
         gap[:, np.arange(gap.shape[1]), np.arange(gap.shape[1])] = np.inf
-        return bool(np.any(gap < min_sep))
+        if not np.any(gap < min_sep):
+            return None
+        return np.any(gap < min_sep + 1e-6, axis=(0, 2))
 
     # ------------------------------------------------------------------ sensors
 

@@ -54,6 +54,7 @@ from msl_agents.search.base import (
 from msl_agents.search.detectors import DEFAULT as DEFAULT_DETECTOR
 from msl_agents.search.detectors import make_detector
 from msl_agents.search.lagged import TeamCoverage, stamp_s
+from msl_agents.search.motion import gradient_estimate
 from msl_planner.agent_core import AgentConfig, MdpAgentCore, Target
 from msl_runtime import contract as C
 
@@ -82,12 +83,12 @@ def with_team(scenario: Any, n_search: int) -> Any:
 def _yaw_via_quaternion(yaw: np.ndarray) -> np.ndarray:
     """The yaw a pose message carries (z = sin(yaw/2), w = cos(yaw/2) -> atan2), like
     msl_runtime.msgconv, element by element with ``math`` for bit-equality."""
-    out = np.empty_like(yaw)
-    flat, dst = yaw.ravel(), out.ravel()
-    for i, a in enumerate(flat.tolist()):
-        z, w = math.sin(a / 2.0), math.cos(a / 2.0)
-        dst[i] = math.atan2(2.0 * (w * z), 1.0 - 2.0 * (z * z))
-    return out
+    sin, cos, atan2 = math.sin, math.cos, math.atan2
+    out = []
+    for a in yaw.ravel().tolist():
+        z, w = sin(a / 2.0), cos(a / 2.0)
+        out.append(atan2(2.0 * (w * z), 1.0 - 2.0 * (z * z)))
+    return np.array(out, dtype=yaw.dtype).reshape(yaw.shape)
 
 
 class MissionBatch:
@@ -238,13 +239,17 @@ class MissionBatch:
         known = self._known_sources(t)
         obs = SearchObs(t, p, rays, grad.obstacle[:, :S], center, self.cov.copies, known,
                         active)
-        for g in self.groups:
-            w0 = int(g.worlds[0])
-            ws = slice(w0, w0 + len(g.worlds))  # groups are contiguous: views, no copies
-            if np.count_nonzero(self.done[ws]) == len(g.worlds):
-                continue  # its missions are over: nothing to decide
+        live = [(g, slice(int(g.worlds[0]), int(g.worlds[0]) + len(g.worlds)))
+                for g in self.groups]  # groups are contiguous: views, no copies
+        live = [(g, ws) for g, ws in live if np.count_nonzero(self.done[ws]) < ws.stop - ws.start]
+        # the ray-fan gradient once for every world (a robot's estimate does not depend on
+        # its batch-mates), instead of once per strategy that climbs
+        est = gradient_estimate(rays, center, p[..., 2], self.env.rays) \
+            if sum(g.strategy.uses_gradient for g, _ in live) > 1 else None
+        for g, ws in live:
             sub = SearchObs(t, p[ws], rays[ws], obs.ray_obstacle[ws], center[ws],
-                            self.cov.copies[ws], known[ws], active[ws])
+                            self.cov.copies[ws], known[ws], active[ws],
+                            (est[0][ws], est[1][ws]) if est is not None else None)
             cmd[ws, :S] = np.where(sub.active[..., None], g.strategy.act(sub), 0.0)
         for d in self.detector.update(obs):
             w = int(d.world)
@@ -296,6 +301,7 @@ class MissionBatch:
         self._new_reports = []
         fresh_peers = self.fresh[:, :r].tolist()  # Python lists: no per-world numpy calls
         pose_l = pose.tolist()
+        readings = None if lagging else self._mdp_readings(grad, r)
         for w in np.flatnonzero(~self.done & self.fresh[:, r]).tolist():
             core, pw = self.cores[w], pose_l[w]
             if not lagging:  # the search agents' poses, as msl-mission's peers:=[agent_..]
@@ -308,7 +314,7 @@ class MissionBatch:
                 closed = [("confirmed", out.confirmed.x, out.confirmed.y)] \
                     if out.confirmed is not None else []
             else:
-                out = self.cores[w].step(x, y, yaw, t, self._mdp_reading(grad, w, r))
+                out = self.cores[w].step(x, y, yaw, t, readings(w))
                 closed = [(d.outcome.value, d.x, d.y) for d in out.decisions]
             cmd[w, r] = (out.v, out.w)
             for kind, x, y in closed:
@@ -316,13 +322,15 @@ class MissionBatch:
                 if kind == "confirmed":
                     self.seen_confirms.offer(t, (int(w), x, y))
 
-    def _mdp_reading(self, grad: Any, w: int, r: int) -> Any:
-        """The MDP agent's own GradientReading (float32 fields) as the core's sample."""
+    def _mdp_readings(self, grad: Any, r: int) -> Any:
+        """``w -> `` the MDP agent's own GradientReading (float32 fields) as the core's
+        sample in world ``w``; the float32 round trip is done once for all worlds."""
         from msl_planner.verify import GradientSample
 
-        return GradientSample(float(np.float32(grad.center[w, r])),
-                              grad.concentration[w, r].astype(np.float32).astype(np.float64),
-                              self._ray_angles32, self._ray_length32, self._noise32)
+        center = grad.center[:, r].astype(np.float32).astype(np.float64).tolist()
+        conc = grad.concentration[:, r].astype(np.float32).astype(np.float64)  # (W, K)
+        angles, length, noise = self._ray_angles32, self._ray_length32, self._noise32
+        return lambda w: GradientSample(center[w], conc[w], angles, length, noise)
 
     def _advance(self, t: float, cmd: np.ndarray) -> None:
         cmd[~self.fresh] = 0.0  # no pose, no answer: the simulator executes zero

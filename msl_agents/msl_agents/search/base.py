@@ -83,6 +83,10 @@ class SearchObs(NamedTuple):
     ``known_sources`` holds the positions of sources reported or confirmed so
     far on the topics (anyone's), NaN-padded to a common length M.
     ``active`` is False for robots that should not move (mission over, lost).
+    ``gradient`` is optional: :func:`msl_agents.search.motion.gradient_estimate` of
+    these rays, centre readings and yaws with the env's ray spec, when the caller
+    already has it (the headless runner computes it once for every world of a
+    batch); a strategy must act alike with or without it.
     """
 
     t: float  # s, stamp of the readings
@@ -93,6 +97,7 @@ class SearchObs(NamedTuple):
     coverage: np.ndarray  # (W, R, rows, cols) int8
     known_sources: np.ndarray  # (W, M, 2) m, NaN-padded
     active: np.ndarray  # (W, R) bool
+    gradient: tuple[np.ndarray, np.ndarray] | None = None  # ((W, R, 2) gradient, (W, R) snr)
 
 
 class SearchStrategy(abc.ABC):
@@ -107,6 +112,9 @@ class SearchStrategy(abc.ABC):
     name: ClassVar[str] = ""
     #: True when robots use each other's poses or readings (PSO, GSO): one process per team.
     team_coupled: ClassVar[bool] = False
+    #: True when :meth:`act` uses the ray-fan gradient estimate (``SearchObs.gradient``):
+    #: a caller that batches several strategies may compute it once for all of them.
+    uses_gradient: ClassVar[bool] = False
 
     @abc.abstractmethod
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:

@@ -39,6 +39,7 @@ class FrontierStrategy(SearchStrategy):
 
     name: ClassVar[str] = "frontier"
     team_coupled: ClassVar[bool] = False
+    uses_gradient: ClassVar[bool] = True  # the Climber
 
     def __init__(self, search_radius: float = 8.0, reach: float = 0.8, replan_s: float = 6.0,
                  dispersion: float = 1.0, homing: bool = True, stall_s: float = 4.0,
@@ -102,7 +103,6 @@ class FrontierStrategy(SearchStrategy):
         nav, W, R = self.nav, obs.pose.shape[0], obs.pose.shape[1]
         xy = obs.pose[..., :2]
         cell = nav.cell_index(xy)
-        frontier = frontier_mask(obs.coverage).reshape(W, R, -1)
         tgt = self.target
         tgt_xy = nav.centres[np.where(tgt >= 0, tgt, 0)]
         still = tgt >= 0
@@ -121,8 +121,10 @@ class FrontierStrategy(SearchStrategy):
             self.banned[w, r, k], self.ban_until[w, r, k] = tgt[w, r], self.t + self.ban_s
             self._ban_slot[w, r] += 1
         need = obs.active & (~still | near | stalled | (self.age > self.replan_s))
-        for w, r in zip(*np.nonzero(need), strict=True):
-            self._choose(int(w), int(r), int(cell[w, r]), frontier[w, r])
+        if np.count_nonzero(need):  # the frontier only matters to robots choosing a target
+            frontier = frontier_mask(obs.coverage).reshape(W, R, -1)
+            for w, r in zip(*np.nonzero(need), strict=True):
+                self._choose(int(w), int(r), int(cell[w, r]), frontier[w, r])
         tgt = self.target
         safe_t, safe_c = np.where(tgt >= 0, tgt, 0), np.where(cell >= 0, cell, 0)
         wi, ri = np.arange(W)[:, None, None], np.arange(R)[None, :, None]

@@ -62,7 +62,8 @@ class Climber:
         gain of two noise stds or by ``patience_s`` without climbing.
         """
         xy, yaw = obs.pose[..., :2], obs.pose[..., 2]
-        grad, snr = gradient_estimate(obs.rays, obs.center, yaw, self.env.rays)
+        grad, snr = obs.gradient if obs.gradient is not None else \
+            gradient_estimate(obs.rays, obs.center, yaw, self.env.rays)
         c = np.where(np.isfinite(obs.center), obs.center, -np.inf)
         need = np.where(self.climbing, 0.5 * self.snr_min, self.snr_min)
         ok = (snr >= need) & (c >= self.floor) & obs.active
@@ -103,6 +104,7 @@ class GradientStrategy(SearchStrategy):
 
     name: ClassVar[str] = "gradient"
     team_coupled: ClassVar[bool] = False
+    uses_gradient: ClassVar[bool] = True
 
     def __init__(self, snr_min: float = 4.0, known_radius: float = 10.0,
                  patience_s: float = 12.0, spacing: float | None = None) -> None:

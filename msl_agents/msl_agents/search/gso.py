@@ -40,6 +40,7 @@ class GsoStrategy(SearchStrategy):
 
     name: ClassVar[str] = "gso"
     team_coupled: ClassVar[bool] = True
+    uses_gradient: ClassVar[bool] = True  # the Climber
 
     def __init__(self, period_s: float = 1.0, rho: float = 0.4, gamma: float = 0.6,
                  beta: float = 0.08, n_t: int = 5, sense_range: float = 12.0,

@@ -135,11 +135,14 @@ def gradient_estimate(rays: np.ndarray, center: np.ndarray, yaw: np.ndarray,
             (``spec.noise_std``; a floor of 1e-6 keeps it finite).
     """
     ok = np.isfinite(rays) & np.isfinite(center)[..., None]
-    fast = _gradient_all_rays(rays, center, yaw, spec)  # every robot whose rays all read
     full = ok.all(axis=-1)
-    if np.count_nonzero(full) == full.size:  # == full.all(), without the reduce overhead
-        return fast
+    n_full = np.count_nonzero(full)
+    if n_full == full.size:  # == full.all(), without the reduce overhead
+        return _gradient_all_rays(rays, center, yaw, spec)
     slow = _gradient_masked(rays, center, yaw, spec, ok)
+    if n_full == 0:  # no robot takes the fast fit: skip it (the same numbers)
+        return slow
+    fast = _gradient_all_rays(rays, center, yaw, spec)  # every robot whose rays all read
     # per robot, never per batch: a robot's numbers must not depend on its batch-mates
     return (np.where(full[..., None], fast[0], slow[0]), np.where(full, fast[1], slow[1]))
 

@@ -58,6 +58,7 @@ class PsoStrategy(SearchStrategy):
 
     name: ClassVar[str] = "pso"
     team_coupled: ClassVar[bool] = True
+    uses_gradient: ClassVar[bool] = True  # the Climber
 
     def __init__(self, period_s: float = 1.0, inertia: float = 0.729, c1: float = 1.49,
                  c2: float = 1.49, floor_sigma: float = 5.0, known_radius: float = 5.0,
