@@ -189,9 +189,12 @@ class FrontierField:
                     r0:r1, c0:c1]
             new = g & ~reached
             grew = new.any(axis=(1, 2))
-            sub = dist[idx]
-            sub[new] = k
-            dist[idx] = sub
+            if idx.size == b:  # every map still growing: write in place (no gather/scatter)
+                dist[new] = k
+            else:
+                sub = dist[idx]
+                sub[new] = k
+                dist[idx] = sub
             keep = grew
             if cells is not None:
                 done = g[np.arange(idx.size)[:, None], rr[idx], cc[idx]].all(axis=1)

@@ -81,18 +81,30 @@ class MapAvoider:
         self._hi2 = np.array([self.free.shape[1] - 1, self.free.shape[0] - 1])  # (col, row)
         self._free_flat = self.free.ravel()
         self._probe_col = self.probe[:, None]  # (P, 1)
+        self._flat_w = np.array([1, self.cols_p], dtype=np.int64)  # (col, row) -> flat index
+        # x - 0 and x / 1 are exact: skip them on maps at the origin with 1 m cells
+        self._shift = bool(self.ox != 0.0 or self.oy != 0.0)
+        self._scale = bool(self.res != 1.0)
 
-    def clear(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
-        """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free."""
-        # (x, y) -> padded (col, row), (..., 2). The padded masks' border is blocked, so
-        # clamping an index into the padded map gives the same answer as "off the map"
-        # (also for NaN positions, whose cast index clamps onto the border)
+    def _padded_flat(self, xy: np.ndarray) -> np.ndarray:
+        """(...) flat index into the padded masks of the cells of points ``xy`` (..., 2).
+        The padded masks' border is blocked, so clamping an index into the padded map
+        gives the same answer as "off the map" (also for NaN positions, whose cast
+        index clamps onto the border)."""
+        if self._shift:
+            xy = xy - self._o2
+        if self._scale:
+            xy = xy / self.res
         with np.errstate(invalid="ignore"):
-            cr = np.floor((xy - self._o2) / self.res).astype(np.int64)
+            cr = np.floor(xy).astype(np.int64)
         cr += 1
         np.maximum(cr, 0, out=cr)  # np.clip costs ~10x more on these small arrays
         np.minimum(cr, self._hi2, out=cr)
-        far = self.open[cr[..., 1] * self.cols_p + cr[..., 0]]
+        return cr @ self._flat_w
+
+    def clear(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free."""
+        far = self.open[self._padded_flat(xy)]
         heading = np.asarray(heading)
         if np.count_nonzero(far) == far.size:  # far.all(), cheaper on small arrays
             return np.ones(np.broadcast_shapes(far.shape, heading.shape), dtype=bool)
@@ -100,12 +112,7 @@ class MapAvoider:
         cs = np.empty((*h.shape, 2))  # (..., 1, 2) (cos, sin)
         cs[..., 0], cs[..., 1] = np.cos(h), np.sin(h)
         pts = xy[..., None, :] + self._probe_col * cs  # (..., P, 2)
-        with np.errstate(invalid="ignore"):
-            cr = np.floor((pts - self._o2) / self.res).astype(np.int64)
-        cr += 1
-        np.maximum(cr, 0, out=cr)  # np.clip costs ~10x more on these small arrays
-        np.minimum(cr, self._hi2, out=cr)
-        return self._free_flat[cr[..., 1] * self.cols_p + cr[..., 0]].all(axis=-1)
+        return self._free_flat[self._padded_flat(pts)].all(axis=-1)
 
     def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
         """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
