@@ -297,3 +297,37 @@ def test_a_robots_numbers_do_not_depend_on_its_batch_mates():
     av = MapAvoider(open_map())
     h = np.array([[4.0, 3.0]])  # robot 0's heading is clear but not wrapped
     assert np.array_equal(av.steer(pose[..., :2], h)[:, :1], av.steer(pose[:, :1, :2], h[:, :1]))
+
+
+def test_a_worlds_gradient_does_not_depend_on_the_other_worlds_of_the_batch():
+    """The headless runner estimates the ray-fan gradient once for every world of a batch
+    (SearchObs.gradient): each world's numbers must equal its own estimate, bit for bit,
+    whether all, some or none of the robots have every ray."""
+    rng = np.random.default_rng(3)
+    spec = RaySpec(ANGLES, 1.5, 0.01)
+    pose = np.concatenate([rng.uniform(1, 19, (6, 3, 2)), rng.uniform(-3, 3, (6, 3, 1))], -1)
+    rays, center = rng.uniform(0.0, 1.0, (6, 3, 5)), rng.uniform(0.0, 1.0, (6, 3))
+    rays[1, 0, 2] = rays[2, :, 0] = rays[4, 1, :3] = np.nan  # some, all, most rays in walls
+    batch = gradient_estimate(rays, center, pose[..., 2], spec)
+    for w in range(6):
+        one = gradient_estimate(rays[w:w + 1], center[w:w + 1], pose[w:w + 1, :, 2], spec)
+        assert np.array_equal(batch[0][w:w + 1], one[0]) and np.array_equal(batch[1][w:w + 1],
+                                                                             one[1])
+
+
+@pytest.mark.parametrize("name", ["gradient", "frontier", "pso", "gso"])
+def test_a_precomputed_gradient_gives_the_same_commands(name):
+    """SearchObs.gradient (the runner's shared estimate) changes nothing a climber does."""
+    grid = open_map()
+    pose = np.array([[[5.0, 5.0, 0.3], [12.0, 6.0, 2.0], [15.0, 8.0, -1.0]]])
+    rays, center = linear_rays(pose, np.array([0.03, 0.01]), 0.3)
+    rays[0, 2, 1] = np.nan
+    plain = obs_at(pose, rays, center)
+    shared = plain._replace(gradient=gradient_estimate(rays, center, pose[..., 2],
+                                                       RaySpec(ANGLES, 1.5, 0.01)))
+    a, b = registry.make(name), registry.make(name)
+    assert a.uses_gradient
+    for s in (a, b):
+        s.reset(env_for(grid, 3), np.random.default_rng(1))
+    for k in range(5):
+        assert np.array_equal(a.act(plain._replace(t=0.2 * k)), b.act(shared._replace(t=0.2 * k)))
