@@ -245,7 +245,7 @@ class MissionBatch:
         # the ray-fan gradient once for every world (a robot's estimate does not depend on
         # its batch-mates), instead of once per strategy that climbs
         est = gradient_estimate(rays, center, p[..., 2], self.env.rays) \
-            if sum(g.strategy.uses_gradient for g, _ in live) > 1 else None
+            if sum(getattr(g.strategy, "uses_gradient", False) for g, _ in live) > 1 else None
         for g, ws in live:
             sub = SearchObs(t, p[ws], rays[ws], obs.ray_obstacle[ws], center[ws],
                             self.cov.copies[ws], known[ws], active[ws],
