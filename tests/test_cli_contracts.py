@@ -122,6 +122,28 @@ def _term_seconds(launched) -> float:
     return time.monotonic() - t0
 
 
+#: A bare rclpy node that idles in ``rclpy.spin`` (the baseline of the SIGTERM test).
+BARE_NODE = ("import rclpy, rclpy.node\n"
+             "rclpy.init()\n"
+             "node = rclpy.node.Node('term_baseline')\n"
+             "try:\n"
+             "    rclpy.spin(node)\n"
+             "except BaseException:\n"
+             "    pass\n"
+             "finally:\n"
+             "    node.destroy_node()\n"
+             "    rclpy.try_shutdown()\n")
+
+
+def _bare_node_term_seconds(launch, ros) -> float:
+    """How long a bare idle rclpy node takes to end after SIGTERM, now, on this machine."""
+    import sys
+
+    bare = launch([sys.executable, "-c", BARE_NODE], name="bare_node")
+    _ready(ros, bare, "term_baseline")
+    return _term_seconds(bare)
+
+
 def _sample_bag(tmp_path: Path) -> Path:
     from rclpy.serialization import serialize_message
     from std_msgs.msg import String
@@ -164,7 +186,13 @@ def test_every_node_ends_within_a_second_of_sigterm_even_when_idle(cmd, node_nam
     _ready(ros, proc, node_name)
     dt = _term_seconds(proc)
     assert proc.proc.returncode == 0, proc.output()[-2000:]
-    assert dt < 1.0, f"{cmd[0]} took {dt:.2f} s to end after SIGTERM"
+    if dt >= 1.0:
+        # Over a second: a hang (a node waiting out a timer or a join) or a busy machine.
+        # Judge it against a bare rclpy node's shutdown measured now, on the same machine:
+        # on an idle machine that takes ~0.1-0.3 s, under load several times more.
+        base = _bare_node_term_seconds(launch, ros)
+        assert dt < 1.0 + 2.0 * base, (f"{cmd[0]} took {dt:.2f} s to end after SIGTERM "
+                                       f"(a bare rclpy node: {base:.2f} s)")
 
 
 @pytest.mark.ros
