@@ -18,7 +18,9 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# whole missions: more than the suite's 300 s default on a loaded machine (the subprocess
+# waits inside have their own, longer limits)
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 WALL_CLOCK = ("wall_time_s", "ticks_per_s")
 

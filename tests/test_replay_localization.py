@@ -25,7 +25,9 @@ from pathlib import Path
 import pytest
 from conftest import spin_until
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# whole missions: more than the suite's 300 s default on a loaded machine (the subprocess
+# waits inside have their own, longer limits)
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 TICKS = 300
 ROBOTS = "[agent_0,agent_1,mdp_agent]"

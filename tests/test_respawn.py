@@ -20,7 +20,9 @@ from pathlib import Path
 import pytest
 from conftest import spin_until
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]
+# whole missions: more than the suite's 300 s default on a loaded machine (the subprocess
+# waits inside have their own, longer limits)
+pytestmark = [pytest.mark.ros, pytest.mark.slow, pytest.mark.timeout(900)]
 
 
 def _status_probe(ros: object) -> dict:
