@@ -39,6 +39,9 @@
     max_stalls: 3
     block_ahead: 1.5
     backup_time: 1.0
+    current_compensation: true
+    current_threshold: 0.4
+    current_tau: 10.0
     peers:
     - ''
     peer_radius: 1.5

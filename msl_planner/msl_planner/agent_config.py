@@ -62,6 +62,12 @@ class AgentConfig:
         max_stalls: stalls per target before it is dropped as unreachable.
         block_ahead: m of plan ahead of the robot marked blocked on a stall.
         backup_time: s of reversing at half thrust 1 after a stall.
+        current_compensation: after a stall in a current (the drift of the own poses
+            against the own commands, :mod:`msl_planner.drift`) of at least
+            ``current_threshold`` × thrust 1, steer the rest of the way to the target
+            with the crab angle at up to thrust 2.
+        current_threshold: fraction of thrust 1.
+        current_tau: s, time constant of the drift estimate.
         peers: names of the other robots whose ``/<peer>/pose`` the node follows ("" =
             none); a stall with one within ``peer_radius`` m re-plans around it for
             ``robot_block_time`` s and does not count towards ``max_stalls``.
@@ -121,6 +127,9 @@ class AgentConfig:
     max_stalls: int = 3
     block_ahead: float = 1.5
     backup_time: float = 1.0
+    current_compensation: bool = True
+    current_threshold: float = 0.4
+    current_tau: float = 10.0
     peers: tuple[str, ...] = ("",)
     peer_radius: float = 1.5
     robot_radius: float = 0.2
@@ -138,14 +147,14 @@ class AgentConfig:
         positive = ("confirm_radius", "thrust1", "turn_step", "dt", "heading_gain", "tol",
                     "throttle_s", "turn_in_place", "verify_turn", "verify_settle",
                     "verify_approach", "verify_search_radius", "refine_tolerance", "stall_time",
-                    "peer_radius", "robot_radius", "robot_block_time")
+                    "peer_radius", "robot_radius", "robot_block_time", "current_tau")
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ParameterError(name, f"must be > 0, got {getattr(self, name)!r}")
         nonneg = ("boost_distance", "particles_max_age", "living_cost", "verify_min_ratio",
                   "verify_memory",
                   "verify_snr", "stall_progress", "block_ahead", "backup_time", "gradient_wait",
-                  "wait_searchers", "match_timeout")
+                  "wait_searchers", "match_timeout", "current_threshold")
         for name in nonneg:
             if not getattr(self, name) >= 0:
                 raise ParameterError(name, f"must be >= 0, got {getattr(self, name)!r}")

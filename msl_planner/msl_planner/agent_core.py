@@ -44,6 +44,7 @@ from enum import Enum
 import numpy as np
 
 from msl_planner.agent_config import AgentConfig
+from msl_planner.drift import DriftEstimator, twist_with_current
 from msl_planner.planning import GridPlanner, PathLengths, Plan, check_report, nearest_free_point
 from msl_planner.targets import OfferResult, Outcome, ReportInbox, Target, TargetQueue
 from msl_planner.verify import GradientSample, Look, Verdict, VerdictKind, judge
@@ -167,6 +168,10 @@ class MdpAgentCore:
         self.look: Look | None = None
         self.looks_done = 0
         self.watchdog = ProgressWatchdog(cfg.stall_time, cfg.stall_progress)
+        self.drift = DriftEstimator(cfg.dt, cfg.current_tau, max_sample=cfg.thrust2)
+        # True after a stall of the current target in a current of at least
+        # current_threshold·thrust1: drive with the crab angle at up to thrust 2
+        self.against_current = False
         self.stalls = 0  # of the current target
         self.total_stalls = 0
         self.blocked: set[tuple[int, int]] = set()  # (row, col), for the current target
@@ -271,6 +276,7 @@ class MdpAgentCore:
         self.look = None
         self.looks_done = 0
         self.stalls = self.robot_stalls = 0
+        self.against_current = False
         self.blocked = set()
         self.robot_blocked = {}
         self._backup_left = 0
@@ -410,8 +416,10 @@ class MdpAgentCore:
             return out
         if self.home is None:
             self.home = (x, y)
+        self.drift.observe(t, x, y, yaw)
         if self.grid is not None:
             self._act(out, x, y, yaw, t, reading)
+        self.drift.commanded(out.v, out.w)
         out.events = [(lvl, key, f"[t={t:.1f} s] {text}") for lvl, key, text in out.events]
         return out
 
@@ -578,9 +586,15 @@ class MdpAgentCore:
             boost = (self.cfg.use_thrust2
                      and plan.straight_ahead(s) >= self.cfg.boost_distance
                      and math.hypot(gx - x, gy - y) > self.cfg.boost_distance + goal_tol)
-        v, w = twist_towards((x, y, yaw), waypoint, self.cfg, boost=boost)
-        if boost and abs(w) >= 0.5 * self.cfg.max_turn_rate:
-            v = min(v, self.cfg.thrust1)  # do not turn fast at thrust 2
+        cfg = self.cfg
+        if self.against_current:
+            v, w = twist_with_current((x, y, yaw), waypoint, (self.drift.vx, self.drift.vy),
+                                      cfg.thrust1, cfg.thrust2, cfg.heading_gain,
+                                      cfg.max_turn_rate, cfg.turn_in_place, cfg.dt)
+        else:
+            v, w = twist_towards((x, y, yaw), waypoint, cfg, boost=boost)
+            if boost and abs(w) >= 0.5 * cfg.max_turn_rate:
+                v = min(v, cfg.thrust1)  # do not turn fast at thrust 2
         out.v, out.w = v, w
         self._update_path(out, plan, s)
         if watch:
@@ -609,6 +623,14 @@ class MdpAgentCore:
             what = f"{len(near)} robot(s) in the way: re-planning around {len(cells)} cell(s)"
         else:
             self.stalls += 1
+            drift = self.drift.speed
+            if (self.cfg.current_compensation and not self.against_current
+                    and drift >= self.cfg.current_threshold * self.cfg.thrust1):
+                # a current holds the robot back: steer against it at up to thrust 2
+                self.against_current = True
+                out.events.append(("warn", "current", f"a current of ~{drift:.2f} m/s "
+                                   f"({self.drift.vx:+.2f}, {self.drift.vy:+.2f}): driving "
+                                   "with the crab angle at up to thrust 2"))
             if self.stalls >= self.cfg.max_stalls:
                 self._decide(out, Outcome.UNREACHABLE, target.x, target.y,
                              f"no progress towards ({gx:.2f}, {gy:.2f}) for "

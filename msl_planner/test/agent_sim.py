@@ -30,18 +30,23 @@ from msl_sim.world import World
 
 def box_scenario(map_text: str, sources: list[dict[str, Any]], start: tuple[float, float, float],
                  noise: float = 0.01, dt: float = 0.1, search_agents: int = 0,
-                 starts: list[list[float]] | None = None) -> Any:
-    """A scenario on an ASCII map ('#' obstacle, first line north) with the MDP agent."""
+                 starts: list[list[float]] | None = None,
+                 current: dict[str, Any] | None = None) -> Any:
+    """A scenario on an ASCII map ('#' obstacle, first line north) with the MDP agent;
+    ``current``: the scenario's ``current`` section (direction_deg, tide)."""
     robots: dict[str, Any] = {"search_agents": search_agents, "mdp_agent": True}
     if starts is not None:
         robots["starts"] = starts
     else:
         robots["start"] = list(start)
-    return parse_scenario({
+    d: dict[str, Any] = {
         "name": "agent_sim", "seed": 1,
         "world": {"resolution": 1.0, "map": map_text},
         "sources": sources, "robots": robots,
-        "sensors": {"noise_std": noise}, "mission": {"dt": dt, "max_time": 1000.0}})
+        "sensors": {"noise_std": noise}, "mission": {"dt": dt, "max_time": 1000.0}}
+    if current is not None:
+        d["current"] = current
+    return parse_scenario(d)
 
 
 @dataclass
