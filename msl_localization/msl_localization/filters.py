@@ -104,6 +104,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from msl_localization import kernels as _kernels
 from msl_localization.errors import FilterConfigError
 from msl_localization.models import (
     TWO_PI,
@@ -315,6 +316,16 @@ class Estimate:
 _ONES: dict[tuple[int, type], NDArray] = {}
 
 
+_WARM = [False]
+
+
+def _warmup_kernels() -> None:
+    """Run the numba kernels once per process (a tiny call: no compile in a first tick)."""
+    if not _WARM[0]:
+        _kernels.warmup()
+        _WARM[0] = True
+
+
 def _ones(n: int, dtype: type) -> NDArray:
     """A cached read-only vector of ``n`` ones (sums as BLAS dot products: one fast call)."""
     o = _ONES.get((n, dtype))
@@ -337,6 +348,11 @@ def _summary(
     (:func:`msl_localization.models.cos_sin_rows`, into ``cs_out`` if
     given), reused by the next motion.
     """
+    if weights is None and _kernels.ENABLED:  # the same in one fused pass
+        n = particles.shape[0]
+        cs = np.empty((2, n), dtype=np.float32) if cs_out is None else cs_out
+        mean_, cov_, spread_ = _kernels.summary(particles, cs)
+        return Estimate(mean_, cov_), spread_, cs
     q = particles.T  # (3, N) view: contiguous rows in the filter's layout
     n = q.shape[1]
     cs = cos_sin_rows(q[2], cs_out)  # float32 trig (SIMD)
@@ -560,6 +576,17 @@ class FreeLookup:
         self._hi = np.array([[m.cols + 1.0], [m.rows + 1.0]], dtype=f32)
         self._stride = m.cols + 2
 
+    def kernel_args(self) -> tuple:
+        """The lookup's constants for :func:`msl_localization.kernels.weights_cumsum`.
+
+        ``(table (M,) float32, scale, ox, oy, hx, hy (float32), stride (int))``.
+        """
+        f32 = np.float32
+        o = self._offset[:, 0]
+        h = self._hi[:, 0]
+        return (self._table, self._scale, f32(o[0]), f32(o[1]), f32(h[0]), f32(h[1]),
+                int(self._stride))
+
     def __call__(self, xy32: NDArray[np.float32]) -> NDArray[np.float32]:
         """Free-cell indicator ``(N,)`` of float32 positions ``(2, N)``."""
         f = xy32 * self._scale
@@ -596,6 +623,8 @@ class ParticleFilter:
         self._passes = config.passes
         self._tempered = config.tempered
         self._free = FreeLookup(grid_map)
+        self._free_args = self._free.kernel_args() if _kernels.ENABLED else ()
+        _warmup_kernels()
         self._bin_yaw = math.radians(config.kld_bin_yaw_deg)
         self._alphas = config.alphas
         self._is_kld = config.variant == "kld"
@@ -763,6 +792,23 @@ class ParticleFilter:
             return np.zeros_like(ll), 0.0
         return np.exp(ll - top), top
 
+    def _weights_cumsum(
+        self, particles: FloatArray, reading: BeaconReading
+    ) -> tuple[NDArray, float, NDArray[np.float64]]:
+        """:meth:`_weights` and the float64 cumulative sum ``(N,)`` of the weights."""
+        pr = self._prepared(reading)
+        g = pr.geometry
+        if g.linear and _kernels.ENABLED:  # likelihood × free cell and cumsum, one pass
+            ref = g.ref32
+            rx, ry = (np.float32(0.0), np.float32(0.0)) if ref is None else ref[:, 0]
+            w, c = _kernels.weights_cumsum(
+                particles, g.b32[0, :, 0], g.b32[1, :, 0], pr.z32[:, 0], g.nhiv32[:, 0],
+                g.gain32[:, 0], g.floor32, ref is not None, rx, ry, *self._free_args,
+            )
+            return w, 0.0, c
+        w, scale = self._weights(particles, reading)
+        return w, scale, w.cumsum(dtype=np.float64)
+
     def _add_noise(
         self, var_xy: float, var_yaw: float, extra: tuple[float, float, float] | None = None
     ) -> None:
@@ -805,8 +851,7 @@ class ParticleFilter:
             )
             self._rough_sigma = None
         p = self.particles
-        w, scale = self._weights(p, reading)
-        c = w.cumsum(dtype=np.float64)
+        w, scale, c = self._weights_cumsum(p, reading)
         if not float(c[-1]) > 0.0:
             # Every particle in an obstacle or off the map: start over.
             self.n_reinit += 1
@@ -814,8 +859,7 @@ class ParticleFilter:
             self._uniform_prior = True
             m = self.map
             self._q = [m.width**2 / 12.0, m.height**2 / 12.0, max(self._q[2], math.pi**2 / 3.0)]
-            w, scale = self._weights(p, reading)
-            c = w.cumsum(dtype=np.float64)
+            w, scale, c = self._weights_cumsum(p, reading)
         n = p.shape[0]
         slow = self._alphas[0]
         if slow > 0:
@@ -882,6 +926,8 @@ class ParticleFilter:
             for _ in range(k):
                 sel = sel[self._draw(w[sel].cumsum(dtype=np.float64), rng, n)]
             return sel
+        if _kernels.ENABLED:  # the same draws and indices, one fused call
+            return _kernels.more_passes(w, sel, rng.standard_exponential((k, n + 1)))
         w64 = w.astype(np.float64)
         spacings = rng.standard_exponential((k, n + 1)).cumsum(axis=1)
         for s in spacings:
@@ -1065,6 +1111,19 @@ class ParticleFilter:
         """
         nmax = self.config.n_particles
         rng = self.rng
+        if _kernels.ENABLED:
+            if self._kld_need is None:
+                self._kld_init()
+            idx = _kernels.sorted_search(c, rng.standard_exponential(nmax + 1))
+            order = rng.permutation(nmax)  # draw order[i] is made at time i
+            if self._kld_table is not None:
+                self._kld_offset_t -= nmax  # as below: below every older table entry
+                stop = _kernels.kld_stop(
+                    p, idx, order, self._kld_scale[:, 0], self._kld_offset[:, 0],
+                    self._kld_coef, self._kld_table, self._kld_offset_t, self._kld_kmax,
+                )
+                return idx.take(order[:stop])
+            return self._kld_sorted(self._kld_keys(take_rows(p, idx))[order], idx, order)
         s = np.cumsum(rng.standard_exponential(nmax + 1))
         pos = s[:-1]
         pos *= c[-1] / s[-1]
@@ -1081,9 +1140,22 @@ class ParticleFilter:
             np.minimum.at(table, keys, tt)
             k = (table[keys] == tt).cumsum()  # occupied bins after 1..nmax draws
         else:  # huge map: sort-based
-            new = np.zeros(nmax, dtype=np.int64)
-            new[np.unique(keys, return_index=True)[1]] = 1
-            k = new.cumsum()
+            return self._kld_sorted(keys, idx, order)
+        return self._kld_stop(idx, order, k)
+
+    def _kld_sorted(
+        self, keys: NDArray[np.int64], idx: NDArray[np.int64], order: NDArray[np.int64]
+    ) -> NDArray[np.int64]:
+        """KLD stop from the bin keys ``(nmax,)`` in time order, by sorting (huge maps)."""
+        new = np.zeros(order.size, dtype=np.int64)
+        new[np.unique(keys, return_index=True)[1]] = 1
+        return self._kld_stop(idx, order, new.cumsum())
+
+    def _kld_stop(
+        self, idx: NDArray[np.int64], order: NDArray[np.int64], k: NDArray[np.int64]
+    ) -> NDArray[np.int64]:
+        """The kept draws: ``k`` ``(nmax,)`` occupied bins after 1..nmax draws."""
+        nmax = order.size
         ok = k <= self._kld_kmax  # n = 1..nmax draws suffice for k bins
         j = int(ok.argmax())
         stop = j + 1 if ok[j] else nmax
@@ -1095,29 +1167,33 @@ class ParticleFilter:
         Only for particles on the map (the drawn ones: positive weight means a
         free cell); builds the tables on first use.
         """
-        cfg = self.config
-        m = self.map
-        b = cfg.kld_bin_xy
         if self._kld_need is None:
-            nx = math.ceil(m.width / b) + 1
-            self._kld_ny = ny = math.ceil(m.height / b) + 1
-            self._kld_nt = nt = math.ceil(TWO_PI / self._bin_yaw) + 1
-            nmax = cfg.n_particles
-            bounds = kld_bound(np.arange(nmax + 1), cfg.kld_epsilon, cfg.kld_z)
-            # draw count needed with k occupied bins: the Fox bound and the minimum
-            need = np.maximum(bounds, cfg.kld_min)  # nondecreasing in k
-            # the largest k for which n = 1..nmax draws suffice (-1: none)
-            self._kld_kmax = np.searchsorted(need, np.arange(1, nmax + 1), side="right") - 1
-            self._kld_need = need
-            self._kld_time = np.arange(nmax, dtype=np.int64)
-            if nx * ny * nt <= _KLD_TABLE_MAX:
-                self._kld_table = np.full(nx * ny * nt, 1 << 62, dtype=np.int64)
-                self._kld_offset_t = 1 << 62
-            self._kld_scale = np.array([[1.0 / b], [1.0 / b], [1.0 / self._bin_yaw]])
-            self._kld_offset = np.array(
-                [[-m.origin[0] / b], [-m.origin[1] / b], [math.pi / self._bin_yaw]]
-            )
-            self._kld_coef = np.array([ny * nt, nt, 1], dtype=np.int64)
+            self._kld_init()
         f = p.T * self._kld_scale
         f += self._kld_offset  # >= 0 on the map; yaw in [-π, π] -> [0, nt - 1]
         return self._kld_coef @ f.astype(np.int64)
+
+    def _kld_init(self) -> None:
+        """Build the KLD tables (bound per bin count, first-hit table, key scales)."""
+        cfg = self.config
+        m = self.map
+        b = cfg.kld_bin_xy
+        nx = math.ceil(m.width / b) + 1
+        self._kld_ny = ny = math.ceil(m.height / b) + 1
+        self._kld_nt = nt = math.ceil(TWO_PI / self._bin_yaw) + 1
+        nmax = cfg.n_particles
+        bounds = kld_bound(np.arange(nmax + 1), cfg.kld_epsilon, cfg.kld_z)
+        # draw count needed with k occupied bins: the Fox bound and the minimum
+        need = np.maximum(bounds, cfg.kld_min)  # nondecreasing in k
+        # the largest k for which n = 1..nmax draws suffice (-1: none)
+        self._kld_kmax = np.searchsorted(need, np.arange(1, nmax + 1), side="right") - 1
+        self._kld_need = need
+        self._kld_time = np.arange(nmax, dtype=np.int64)
+        if nx * ny * nt <= _KLD_TABLE_MAX:
+            self._kld_table = np.full(nx * ny * nt, 1 << 62, dtype=np.int64)
+            self._kld_offset_t = 1 << 62
+        self._kld_scale = np.array([[1.0 / b], [1.0 / b], [1.0 / self._bin_yaw]])
+        self._kld_offset = np.array(
+            [[-m.origin[0] / b], [-m.origin[1] / b], [math.pi / self._bin_yaw]]
+        )
+        self._kld_coef = np.array([ny * nt, nt, 1], dtype=np.int64)

@@ -30,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from msl_localization import kernels as _kernels
 from msl_localization.errors import FilterConfigError, MeasurementError
 from msl_runtime.geometry import wrap_angle as wrap_angle  # re-exported
 from msl_runtime.grid import GridMap as GridMap  # re-exported: the filters' map type
@@ -186,6 +187,11 @@ def sample_motion(
     if cos_sin is not None:
         work[3:5] = cos_sin
     rng.standard_normal(out=work[:3], dtype=np.float32)
+    if _kernels.ENABLED:  # the same sum in one pass (float64 instead of the float32 product)
+        return _kernels.motion(
+            particles, work[:3], work[3:5], math.sqrt(var_xy + ex[0] ** 2),
+            math.sqrt(var_xy + ex[1] ** 2), math.sqrt(var_yaw + ex[2] ** 2), d0, d1, d2,
+        ).T
     a = np.array(
         [
             [math.sqrt(var_xy + ex[0] ** 2), 0.0, 0.0, d0, -d1, 0.0],

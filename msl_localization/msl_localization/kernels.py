@@ -1,0 +1,361 @@
+"""Fused numba kernels for the particle filter's hot path (pure numpy + numba, no rclpy).
+
+Each kernel computes what a numpy function of :mod:`msl_localization.models`,
+:mod:`msl_localization.resampling` or :mod:`msl_localization.filters` computes,
+in one pass over the particles instead of a dozen numpy calls (numpy's
+per-call cost dominates at 1,000 particles). The numpy functions stay the
+reference; ``test/test_kernels.py`` checks every kernel against them.
+
+* :func:`motion` — compose the odometry increment, add the noise, wrap yaw
+  (:func:`~msl_localization.models.sample_motion`);
+* :func:`weights_cumsum` — likelihood × free-cell indicator and its float64
+  cumulative sum (:func:`~msl_localization.models.likelihood32`,
+  :class:`~msl_localization.filters.FreeLookup`);
+* :func:`summary` — mean, circular-mean yaw, covariance with wrapped yaw
+  residuals, spread, and the float32 cos/sin rows of the next motion
+  (:func:`~msl_localization.filters._summary`);
+* :func:`sorted_search` / :func:`more_passes` — roulette-wheel index search
+  from sorted uniforms by a merge walk (``searchsorted(side="right")``);
+* :func:`kld_stop` — KLD-sampling's bin keys and first-hit counting.
+
+Random numbers are never drawn here: the callers draw them from the filter's
+own ``numpy.random.Generator`` exactly as the numpy path does and pass them
+in, so both paths consume the same stream.
+
+Switch: the environment variable ``MSL_PF_KERNELS=numpy`` (read once, at
+import) forces the numpy path; if numba cannot be imported the numpy path is
+used with one warning. :data:`ENABLED` says which path is active.
+
+Every kernel is compiled for explicit signatures (one machine-code version
+each, no type-dependent recompiles) with ``cache=True``: the first import
+ever compiles (seconds, docs/localization.md) and writes the cache next to
+this file (``__pycache__``), or in numba's user-wide cache directory
+(``NUMBA_CACHE_DIR``, else ``~/.cache/numba``) if that is not writable;
+later imports load it. Compilation happens at import, so a node that has
+imported the filter never compiles inside a tick; :func:`warmup` runs each
+kernel once on a tiny input.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+F64_1D = NDArray[np.float64]  # shapes in the docstrings
+F64_2D = NDArray[np.float64]
+F32_1D = NDArray[np.float32]
+F32_2D = NDArray[np.float32]
+I64_1D = NDArray[np.int64]
+
+_MODE = os.environ.get("MSL_PF_KERNELS", "numba").strip().lower()
+
+try:
+    if _MODE == "numpy":
+        raise ImportError("MSL_PF_KERNELS=numpy")
+    import numba as _nb
+except ImportError as _e:  # pragma: no cover - depends on the environment
+    _nb = None
+    if _MODE != "numpy":
+        warnings.warn(
+            f"numba unavailable ({_e}); the particle filter uses its numpy path",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+
+ENABLED: bool = _nb is not None
+"""True when the numba kernels are in use (else the callers take the numpy path)."""
+
+_TWO_PI = 2.0 * np.pi
+_HALF_PI32 = np.float32(np.pi / 2)
+
+if ENABLED:
+    def _sig(s: str) -> Callable[[Callable], Callable]:
+        return _nb.njit(s, cache=True, nogil=True, error_model="numpy")
+
+    # ------------------------------------------------------------------ motion
+
+    @_sig(
+        "float64[:, :](float64[:, :], float32[:, :], float32[:, :], float64, float64, float64, "
+        "float64, float64, float64)"
+    )
+    def motion(p: F64_2D, z: F32_2D, cs: F32_2D, sx: float, sy: float, st: float,
+               d0: float, d1: float, d2: float) -> F64_2D:
+        """New particles ``(3, N)`` float64: ``p`` ``(N, 3)`` moved by ``(d0, d1, d2)``.
+
+        ``z`` ``(3, N)`` float32 standard normals, ``cs`` ``(2, N)`` float32
+        cos and sin of the yaws, ``sx, sy, st`` the noise std per axis (m, m,
+        rad). Yaw wrapped to ``[-π, π]`` by ``θ - 2π·rint(θ/2π)``.
+        """
+        n = p.shape[0]
+        out = np.empty((3, n))
+        inv = 1.0 / _TWO_PI
+        for i in range(n):
+            c = np.float64(cs[0, i])
+            s = np.float64(cs[1, i])
+            out[0, i] = p[i, 0] + (sx * z[0, i] + d0 * c - d1 * s)
+            out[1, i] = p[i, 1] + (sy * z[1, i] + d1 * c + d0 * s)
+            y = p[i, 2] + (st * z[2, i] + d2)
+            out[2, i] = y - _TWO_PI * np.rint(y * inv)
+        return out
+
+    # -------------------------------------------------------------- weights
+
+    @_sig(
+        "Tuple((float32[:], float64[:]))(float64[:, :], float32[:], float32[:], float32[:], "
+        "float32[:], float32[:], float32, boolean, float32, float32, float32[:], float32, "
+        "float32, float32, float32, float32, int64)"
+    )
+    def weights_cumsum(p: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D,
+                       gain: F32_1D, floor: np.float32, has_ref: bool, rx: np.float32,
+                       ry: np.float32, table: F32_1D, scale: np.float32, ox: np.float32,
+                       oy: np.float32, hx: np.float32, hy: np.float32,
+                       stride: int) -> tuple[F32_1D, F64_1D]:
+        """Weights ``(N,)`` float32 and their cumulative sum ``(N,)`` float64.
+
+        ``p`` ``(N, 3)`` particles; per used value ``k``: beacon ``(bx, by)``,
+        value ``z``, ``nhiv = -0.5/σ²``, ``gain = (1-ε)/(σ√2π)``; ``floor =
+        ε/W``; TDoA reference ``(rx, ry)`` if ``has_ref``. The free-cell
+        table (padded, flattened) with ``scale, ox, oy, hx, hy, stride`` of
+        :class:`~msl_localization.filters.FreeLookup`. float32 arithmetic as
+        the numpy path; a particle off the free area (or NaN) gets 0.
+        """
+        n = p.shape[0]
+        k = bx.shape[0]
+        w = np.empty(n, dtype=np.float32)
+        c = np.empty(n)
+        tot = 0.0
+        zero = np.float32(0.0)
+        for i in range(n):
+            x = np.float32(p[i, 0])
+            y = np.float32(p[i, 1])
+            fx = x * scale + ox
+            fy = y * scale + oy
+            # np.maximum(f, 0) then np.fmin(f, hi): NaN -> hi (the padding)
+            if fx != fx:
+                fx = hx
+            elif fx < zero:
+                fx = zero
+            elif fx > hx:
+                fx = hx
+            if fy != fy:
+                fy = hy
+            elif fy < zero:
+                fy = zero
+            elif fy > hy:
+                fy = hy
+            free = table[np.int64(fy) * stride + np.int64(fx)]
+            if free == zero:
+                wi = zero
+            else:
+                dr = zero
+                if has_ref:
+                    ex = x - rx
+                    ey = y - ry
+                    dr = np.sqrt(ex * ex + ey * ey)
+                wi = np.float32(1.0)
+                for j in range(k):
+                    dx = x - bx[j]
+                    dy = y - by[j]
+                    r = np.sqrt(dx * dx + dy * dy) - dr - z[j]
+                    wi *= np.exp(r * r * nhiv[j]) * gain[j] + floor
+                wi *= free
+            w[i] = wi
+            tot += np.float64(wi)
+            c[i] = tot
+        return w, c
+
+    # -------------------------------------------------------------- summary
+
+    @_sig("Tuple((float64[:], float64[:, :], float64[:]))(float64[:, :], float32[:, :])")
+    def summary(p: F64_2D, cs: F32_2D) -> tuple[F64_1D, F64_2D, F64_1D]:
+        """Mean ``(3,)``, covariance ``(3, 3)`` and spread ``(3,)`` of particles ``(N, 3)``.
+
+        Writes ``cos θ``, ``sin θ = cos(θ - π/2)`` (float32, as
+        :func:`~msl_localization.models.cos_sin_rows`) into ``cs`` ``(2, N)``.
+        Yaw: circular mean ``atan2(Σ sin, Σ cos)``; residuals wrapped to
+        ``[-π, π]``; spread = max − min per dimension of the residuals.
+        """
+        n = p.shape[0]
+        sxx = 0.0
+        syy = 0.0
+        sc = 0.0
+        ss = 0.0
+        for i in range(n):
+            t = np.float32(p[i, 2])
+            a = np.cos(t)
+            b = np.cos(t - _HALF_PI32)
+            cs[0, i] = a
+            cs[1, i] = b
+            sc += np.float64(a)
+            ss += np.float64(b)
+            sxx += p[i, 0]
+            syy += p[i, 1]
+        mx = sxx / n
+        my = syy / n
+        yaw = np.arctan2(ss, sc)
+        inv = 1.0 / _TWO_PI
+        cxx = cxy = cxt = cyy = cyt = ctt = 0.0
+        lo0 = lo1 = lo2 = np.inf
+        hi0 = hi1 = hi2 = -np.inf
+        for i in range(n):
+            r0 = p[i, 0] - mx
+            r1 = p[i, 1] - my
+            r2 = p[i, 2] - yaw
+            r2 -= _TWO_PI * np.rint(r2 * inv)
+            cxx += r0 * r0
+            cxy += r0 * r1
+            cxt += r0 * r2
+            cyy += r1 * r1
+            cyt += r1 * r2
+            ctt += r2 * r2
+            lo0 = min(lo0, r0)
+            hi0 = max(hi0, r0)
+            lo1 = min(lo1, r1)
+            hi1 = max(hi1, r1)
+            lo2 = min(lo2, r2)
+            hi2 = max(hi2, r2)
+        f = 1.0 / n
+        mean = np.empty(3)
+        mean[0] = mx
+        mean[1] = my
+        mean[2] = yaw
+        cov = np.empty((3, 3))
+        cov[0, 0] = cxx * f
+        cov[0, 1] = cov[1, 0] = cxy * f
+        cov[0, 2] = cov[2, 0] = cxt * f
+        cov[1, 1] = cyy * f
+        cov[1, 2] = cov[2, 1] = cyt * f
+        cov[2, 2] = ctt * f
+        spread = np.empty(3)
+        spread[0] = hi0 - lo0
+        spread[1] = hi1 - lo1
+        spread[2] = hi2 - lo2
+        return mean, cov, spread
+
+    # ----------------------------------------------------------- resampling
+
+    @_sig("int64[:](float64[:], float64[:])")
+    def sorted_search(c: F64_1D, e: F64_1D) -> I64_1D:
+        """Roulette-wheel indices ``(len(e) - 1,)`` from exponentials ``e`` ``(n + 1,)``.
+
+        ``s = cumsum(e)``; position ``i`` is ``s[i]·(c[-1]/s[-1])`` (sorted
+        uniforms times the total of the cumulative weights ``c`` ``(N,)``); its
+        index the first ``j`` with ``c[j] > position``, at most ``N - 1``
+        (``searchsorted(c, pos, side="right")`` clipped), by a merge walk.
+        """
+        m = e.shape[0]
+        n = m - 1
+        s = np.empty(m)
+        acc = 0.0
+        for i in range(m):
+            acc += e[i]
+            s[i] = acc
+        f = c[c.shape[0] - 1] / s[n]
+        last = c.shape[0] - 1
+        out = np.empty(n, dtype=np.int64)
+        j = 0
+        for i in range(n):
+            pos = s[i] * f
+            while j < last and c[j] <= pos:
+                j += 1
+            out[i] = j
+        return out
+
+    def _more_passes(w: NDArray, sel: I64_1D, e: F64_2D) -> I64_1D:
+        k, m = e.shape
+        n = sel.shape[0]
+        c = np.empty(n)
+        s = np.empty(m)
+        cur = sel.copy()
+        nxt = np.empty(n, dtype=np.int64)
+        for p in range(k):
+            acc = 0.0
+            for i in range(m):
+                acc += e[p, i]
+                s[i] = acc
+            acc = 0.0
+            for i in range(n):
+                acc += np.float64(w[cur[i]])
+                c[i] = acc
+            f = c[n - 1] / s[m - 1]
+            j = 0
+            for i in range(n):
+                pos = s[i] * f
+                while j < n - 1 and c[j] <= pos:
+                    j += 1
+                nxt[i] = cur[j]
+            cur, nxt = nxt, cur
+        return cur
+
+    more_passes = _nb.njit(
+        ["int64[:](float32[:], int64[:], float64[:, :])",
+         "int64[:](float64[:], int64[:], float64[:, :])"],
+        cache=True, nogil=True, error_model="numpy",
+    )(_more_passes)
+    more_passes.__doc__ = """``k`` further roulette passes over the set ``sel`` ``(n,)`` indexes.
+
+    ``w`` ``(N,)`` the weights of the set ``sel`` indexes, ``e`` ``(k, n + 1)``
+    standard exponentials (one row per pass). Per pass: ``c = cumsum(w[sel])``
+    (float64), positions from ``cumsum(e[p])`` as :func:`sorted_search`,
+    ``sel = sel[searchsorted(c, pos, "right")]`` (clipped). Returns the
+    composed indices ``(n,)``.
+    """
+
+    # ------------------------------------------------------------------ KLD
+
+    @_sig(
+        "int64(float64[:, :], int64[:], int64[:], float64[:], float64[:], int64[:], int64[:], "
+        "int64, int64[:])"
+    )
+    def kld_stop(p: F64_2D, idx: I64_1D, order: I64_1D, scale: F64_1D, offset: F64_1D,
+                 coef: I64_1D, table: I64_1D, t0: int, kmax: I64_1D) -> int:
+        """Number of draws KLD-sampling keeps; marks first hits in ``table``.
+
+        Draw ``i`` (time order) is particle ``idx[order[i]]`` of ``p``
+        ``(N, 3)``; its bin key is ``coef · int64(p·scale + offset)``; it is
+        the first hit of its bin if ``table[key] > t0 + i`` (then set to
+        it). With ``k_i`` the occupied bins after draw ``i``, returns the
+        first ``i + 1`` with ``k_i <= kmax[i]``, else ``len(order)``.
+        """
+        nmax = order.shape[0]
+        k = 0
+        for i in range(nmax):
+            q = idx[order[i]]
+            key = (coef[0] * np.int64(p[q, 0] * scale[0] + offset[0])
+                   + coef[1] * np.int64(p[q, 1] * scale[1] + offset[1])
+                   + coef[2] * np.int64(p[q, 2] * scale[2] + offset[2]))
+            t = t0 + i
+            if table[key] > t:
+                table[key] = t
+                k += 1
+            if k <= kmax[i]:
+                return i + 1
+        return nmax
+
+    def warmup() -> None:
+        """Run every kernel once on a tiny input (loads the cache; no-op cost after)."""
+        p = np.zeros((1, 3))
+        z32 = np.zeros((3, 1), dtype=np.float32)
+        cs = np.ones((2, 1), dtype=np.float32)
+        motion(p, z32, cs, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        one = np.ones(1, dtype=np.float32)
+        weights_cumsum(p, one, one, one, one, one, np.float32(1.0), False, np.float32(0.0),
+                       np.float32(0.0), one, np.float32(1.0), np.float32(1.0), np.float32(1.0),
+                       np.float32(2.0), np.float32(2.0), 3)
+        summary(p, cs)
+        c = np.ones(1)
+        sorted_search(c, np.ones(2))
+        sel = np.zeros(1, dtype=np.int64)
+        more_passes(one, sel, np.ones((1, 2)))
+        more_passes(c, sel, np.ones((1, 2)))
+        kld_stop(p, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
+
+else:
+    motion = weights_cumsum = summary = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
+
+    def warmup() -> None:
+        """No kernels (numpy path): nothing to warm up."""
