@@ -349,9 +349,9 @@ def _summary(
     given), reused by the next motion.
     """
     if weights is None and _kernels.ENABLED:  # the same in one fused pass
-        n = particles.shape[0]
-        cs = np.empty((2, n), dtype=np.float32) if cs_out is None else cs_out
-        mean_, cov_, spread_ = _kernels.summary(particles, cs)
+        q = _kernels.rows(particles)
+        cs = cos_sin_rows(q[2], cs_out)  # numpy's SIMD cos (numba's scalar cos is slower)
+        mean_, cov_, spread_ = _kernels.summary(q, cs)
         return Estimate(mean_, cov_), spread_, cs
     q = particles.T  # (3, N) view: contiguous rows in the filter's layout
     n = q.shape[1]
@@ -801,10 +801,15 @@ class ParticleFilter:
         if g.linear and _kernels.ENABLED:  # likelihood × free cell and cumsum, one pass
             ref = g.ref32
             rx, ry = (np.float32(0.0), np.float32(0.0)) if ref is None else ref[:, 0]
-            w, c = _kernels.weights_cumsum(
-                particles, g.b32[0, :, 0], g.b32[1, :, 0], pr.z32[:, 0], g.nhiv32[:, 0],
-                g.gain32[:, 0], g.floor32, ref is not None, rx, ry, *self._free_args,
+            n = particles.shape[0]
+            e = np.empty((g.nhiv32.shape[0], n), dtype=np.float32)
+            free = np.empty(n, dtype=np.float32)
+            _kernels.weight_exponents(
+                _kernels.rows(particles), g.b32[0, :, 0], g.b32[1, :, 0], pr.z32[:, 0], g.nhiv32[:, 0],
+                ref is not None, rx, ry, *self._free_args, e, free,
             )
+            np.exp(e, out=e)  # numpy's SIMD exp
+            w, c = _kernels.weights_cumsum(e, g.gain32[:, 0], g.floor32, free)
             return w, 0.0, c
         w, scale = self._weights(particles, reading)
         return w, scale, w.cumsum(dtype=np.float64)
@@ -927,7 +932,9 @@ class ParticleFilter:
                 sel = sel[self._draw(w[sel].cumsum(dtype=np.float64), rng, n)]
             return sel
         if _kernels.ENABLED:  # the same draws and indices, one fused call
-            return _kernels.more_passes(w, sel, rng.standard_exponential((k, n + 1)))
+            return _kernels.more_passes(
+                np.ascontiguousarray(w), sel, rng.standard_exponential((k, n + 1))
+            )
         w64 = w.astype(np.float64)
         spacings = rng.standard_exponential((k, n + 1)).cumsum(axis=1)
         for s in spacings:
@@ -1119,7 +1126,7 @@ class ParticleFilter:
             if self._kld_table is not None:
                 self._kld_offset_t -= nmax  # as below: below every older table entry
                 stop = _kernels.kld_stop(
-                    p, idx, order, self._kld_scale[:, 0], self._kld_offset[:, 0],
+                    _kernels.rows(p), idx, order, self._kld_scale[:, 0], self._kld_offset[:, 0],
                     self._kld_coef, self._kld_table, self._kld_offset_t, self._kld_kmax,
                 )
                 return idx.take(order[:stop])

@@ -8,8 +8,9 @@ reference; ``test/test_kernels.py`` checks every kernel against them.
 
 * :func:`motion` — compose the odometry increment, add the noise, wrap yaw
   (:func:`~msl_localization.models.sample_motion`);
-* :func:`weights_cumsum` — likelihood × free-cell indicator and its float64
-  cumulative sum (:func:`~msl_localization.models.likelihood32`,
+* :func:`weight_exponents` + ``numpy.exp`` (SIMD; numba's scalar ``exp``
+  is 8× slower here) + :func:`weights_cumsum` — likelihood × free-cell
+  indicator and its float64 cumulative sum (:func:`~msl_localization.models.likelihood32`,
   :class:`~msl_localization.filters.FreeLookup`);
 * :func:`summary` — mean, circular-mean yaw, covariance with wrapped yaw
   residuals, spread, and the float32 cos/sin rows of the next motion
@@ -72,6 +73,17 @@ ENABLED: bool = _nb is not None
 _TWO_PI = 2.0 * np.pi
 _HALF_PI32 = np.float32(np.pi / 2)
 
+
+def rows(p: F64_2D) -> F64_2D:
+    """Particles ``(N, 3)`` as C-contiguous rows ``(3, N)`` (a view in the filter's layout).
+
+    The filter keeps particles with contiguous columns (Fortran order), so
+    ``p.T`` is already C-contiguous; other layouts are copied.
+    """
+    q = p.T
+    return q if q.flags.c_contiguous else np.ascontiguousarray(q)
+
+
 if ENABLED:
     def _sig(s: str) -> Callable[[Callable], Callable]:
         return _nb.njit(s, cache=True, nogil=True, error_model="numpy")
@@ -79,61 +91,58 @@ if ENABLED:
     # ------------------------------------------------------------------ motion
 
     @_sig(
-        "float64[:, :](float64[:, :], float32[:, :], float32[:, :], float64, float64, float64, "
-        "float64, float64, float64)"
+        "float64[:, ::1](float64[:, ::1], float32[:, ::1], float32[:, ::1], float64, float64, "
+        "float64, float64, float64, float64)"
     )
-    def motion(p: F64_2D, z: F32_2D, cs: F32_2D, sx: float, sy: float, st: float,
+    def motion(q: F64_2D, z: F32_2D, cs: F32_2D, sx: float, sy: float, st: float,
                d0: float, d1: float, d2: float) -> F64_2D:
-        """New particles ``(3, N)`` float64: ``p`` ``(N, 3)`` moved by ``(d0, d1, d2)``.
+        """New particle rows ``(3, N)`` float64: rows ``q`` ``(3, N)`` moved by ``(d0, d1, d2)``.
 
         ``z`` ``(3, N)`` float32 standard normals, ``cs`` ``(2, N)`` float32
         cos and sin of the yaws, ``sx, sy, st`` the noise std per axis (m, m,
-        rad). Yaw wrapped to ``[-π, π]`` by ``θ - 2π·rint(θ/2π)``.
+        rad), ``(d0, d1, d2)`` the body-frame increment (m, m, rad). Yaw
+        wrapped to ``[-π, π]`` by ``θ - 2π·rint(θ/2π)``.
         """
-        n = p.shape[0]
+        n = q.shape[1]
         out = np.empty((3, n))
         inv = 1.0 / _TWO_PI
         for i in range(n):
             c = np.float64(cs[0, i])
             s = np.float64(cs[1, i])
-            out[0, i] = p[i, 0] + (sx * z[0, i] + d0 * c - d1 * s)
-            out[1, i] = p[i, 1] + (sy * z[1, i] + d1 * c + d0 * s)
-            y = p[i, 2] + (st * z[2, i] + d2)
+            out[0, i] = q[0, i] + (sx * np.float64(z[0, i]) + d0 * c - d1 * s)
+            out[1, i] = q[1, i] + (sy * np.float64(z[1, i]) + d1 * c + d0 * s)
+            y = q[2, i] + (st * np.float64(z[2, i]) + d2)
             out[2, i] = y - _TWO_PI * np.rint(y * inv)
         return out
 
     # -------------------------------------------------------------- weights
 
     @_sig(
-        "Tuple((float32[:], float64[:]))(float64[:, :], float32[:], float32[:], float32[:], "
-        "float32[:], float32[:], float32, boolean, float32, float32, float32[:], float32, "
-        "float32, float32, float32, float32, int64)"
+        "void(float64[:, ::1], float32[::1], float32[::1], float32[::1], float32[::1], boolean, "
+        "float32, float32, float32[::1], float32, float32, float32, float32, float32, int64, "
+        "float32[:, ::1], float32[::1])"
     )
-    def weights_cumsum(p: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D,
-                       gain: F32_1D, floor: np.float32, has_ref: bool, rx: np.float32,
-                       ry: np.float32, table: F32_1D, scale: np.float32, ox: np.float32,
-                       oy: np.float32, hx: np.float32, hy: np.float32,
-                       stride: int) -> tuple[F32_1D, F64_1D]:
-        """Weights ``(N,)`` float32 and their cumulative sum ``(N,)`` float64.
+    def weight_exponents(q: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D,
+                         has_ref: bool, rx: np.float32, ry: np.float32, table: F32_1D,
+                         scale: np.float32, ox: np.float32, oy: np.float32, hx: np.float32,
+                         hy: np.float32, stride: int, e: F32_2D, free: F32_1D) -> None:
+        """Gaussian exponents ``e`` ``(K, N)`` and free-cell indicator ``free`` ``(N,)`` (float32).
 
-        ``p`` ``(N, 3)`` particles; per used value ``k``: beacon ``(bx, by)``,
-        value ``z``, ``nhiv = -0.5/σ²``, ``gain = (1-ε)/(σ√2π)``; ``floor =
-        ε/W``; TDoA reference ``(rx, ry)`` if ``has_ref``. The free-cell
-        table (padded, flattened) with ``scale, ox, oy, hx, hy, stride`` of
-        :class:`~msl_localization.filters.FreeLookup`. float32 arithmetic as
-        the numpy path; a particle off the free area (or NaN) gets 0.
+        ``q`` ``(3, N)`` particle rows (x, y, yaw); per used value ``k``:
+        beacon ``(bx, by)``, value ``z``, ``nhiv = -0.5/σ²``; TDoA reference
+        ``(rx, ry)`` if ``has_ref``. ``e[k, i] = nhiv·(|x_i - b_k| -
+        |x_i - ref| - z_k)²`` in float32 as
+        :func:`~msl_localization.models.likelihood32` (NaN for NaN
+        positions: :func:`weights_cumsum` zeroes them by ``free``). The
+        free-cell table (padded, flattened) and ``scale, ox, oy, hx, hy,
+        stride`` are those of :class:`~msl_localization.filters.FreeLookup`.
         """
-        n = p.shape[0]
+        n = q.shape[1]
         k = bx.shape[0]
-        w = np.empty(n, dtype=np.float32)
-        c = np.empty(n)
-        tot = 0.0
         zero = np.float32(0.0)
         for i in range(n):
-            x = np.float32(p[i, 0])
-            y = np.float32(p[i, 1])
-            fx = x * scale + ox
-            fy = y * scale + oy
+            fx = np.float32(q[0, i]) * scale + ox
+            fy = np.float32(q[1, i]) * scale + oy
             # np.maximum(f, 0) then np.fmin(f, hi): NaN -> hi (the padding)
             if fx != fx:
                 fx = hx
@@ -147,22 +156,54 @@ if ENABLED:
                 fy = zero
             elif fy > hy:
                 fy = hy
-            free = table[np.int64(fy) * stride + np.int64(fx)]
-            if free == zero:
-                wi = zero
-            else:
-                dr = zero
-                if has_ref:
+            free[i] = table[np.int64(fy) * stride + np.int64(fx)]
+        for j in range(k):
+            bxj = bx[j]
+            byj = by[j]
+            zj = z[j]
+            hj = nhiv[j]
+            if has_ref:
+                for i in range(n):
+                    x = np.float32(q[0, i])
+                    y = np.float32(q[1, i])
+                    dx = x - bxj
+                    dy = y - byj
                     ex = x - rx
                     ey = y - ry
-                    dr = np.sqrt(ex * ex + ey * ey)
-                wi = np.float32(1.0)
-                for j in range(k):
-                    dx = x - bx[j]
-                    dy = y - by[j]
-                    r = np.sqrt(dx * dx + dy * dy) - dr - z[j]
-                    wi *= np.exp(r * r * nhiv[j]) * gain[j] + floor
-                wi *= free
+                    r = np.sqrt(dx * dx + dy * dy) - np.sqrt(ex * ex + ey * ey) - zj
+                    e[j, i] = r * r * hj
+            else:
+                for i in range(n):
+                    dx = np.float32(q[0, i]) - bxj
+                    dy = np.float32(q[1, i]) - byj
+                    r = np.sqrt(dx * dx + dy * dy) - zj
+                    e[j, i] = r * r * hj
+
+    @_sig("Tuple((float32[::1], float64[::1]))(float32[:, ::1], float32[::1], float32, "
+          "float32[::1])")
+    def weights_cumsum(g: F32_2D, gain: F32_1D, floor: np.float32,
+                       free: F32_1D) -> tuple[F32_1D, F64_1D]:
+        """Weights ``(N,)`` float32 and their cumulative sum ``(N,)`` float64.
+
+        ``g`` ``(K, N)`` the exponentials of :func:`weight_exponents`,
+        ``gain = (1-ε)/(σ√2π)`` per value, ``floor = ε/W``, ``free`` ``(N,)``:
+        ``w_i = free_i · Π_k (g[k, i]·gain_k + floor)`` in float32 (the
+        order of the numpy path), 0 where ``free_i`` is 0 (also for NaN
+        ``g``); accumulated in float64.
+        """
+        k, n = g.shape
+        w = np.empty(n, dtype=np.float32)
+        c = np.empty(n)
+        tot = 0.0
+        zero = np.float32(0.0)
+        for i in range(n):
+            f = free[i]
+            wi = zero
+            if f != zero:
+                wi = g[0, i] * gain[0] + floor
+                for j in range(1, k):
+                    wi *= g[j, i] * gain[j] + floor
+                wi *= f
             w[i] = wi
             tot += np.float64(wi)
             c[i] = tot
@@ -170,30 +211,26 @@ if ENABLED:
 
     # -------------------------------------------------------------- summary
 
-    @_sig("Tuple((float64[:], float64[:, :], float64[:]))(float64[:, :], float32[:, :])")
-    def summary(p: F64_2D, cs: F32_2D) -> tuple[F64_1D, F64_2D, F64_1D]:
-        """Mean ``(3,)``, covariance ``(3, 3)`` and spread ``(3,)`` of particles ``(N, 3)``.
+    @_sig("Tuple((float64[::1], float64[:, ::1], float64[::1]))(float64[:, ::1], "
+          "float32[:, ::1])")
+    def summary(q: F64_2D, cs: F32_2D) -> tuple[F64_1D, F64_2D, F64_1D]:
+        """Mean ``(3,)``, covariance ``(3, 3)`` and spread ``(3,)`` of particle rows ``q`` ``(3, N)``.
 
-        Writes ``cos θ``, ``sin θ = cos(θ - π/2)`` (float32, as
-        :func:`~msl_localization.models.cos_sin_rows`) into ``cs`` ``(2, N)``.
-        Yaw: circular mean ``atan2(Σ sin, Σ cos)``; residuals wrapped to
-        ``[-π, π]``; spread = max − min per dimension of the residuals.
+        ``cs`` ``(2, N)`` float32: ``cos θ``, ``sin θ`` of the yaws
+        (:func:`~msl_localization.models.cos_sin_rows`). Yaw: circular mean
+        ``atan2(Σ sin, Σ cos)``; residuals wrapped to ``[-π, π]``; spread =
+        max − min per dimension of the residuals; covariance ``Σ r rᵀ / N``.
         """
-        n = p.shape[0]
+        n = q.shape[1]
         sxx = 0.0
         syy = 0.0
         sc = 0.0
         ss = 0.0
         for i in range(n):
-            t = np.float32(p[i, 2])
-            a = np.cos(t)
-            b = np.cos(t - _HALF_PI32)
-            cs[0, i] = a
-            cs[1, i] = b
-            sc += np.float64(a)
-            ss += np.float64(b)
-            sxx += p[i, 0]
-            syy += p[i, 1]
+            sc += np.float64(cs[0, i])
+            ss += np.float64(cs[1, i])
+            sxx += q[0, i]
+            syy += q[1, i]
         mx = sxx / n
         my = syy / n
         yaw = np.arctan2(ss, sc)
@@ -202,9 +239,9 @@ if ENABLED:
         lo0 = lo1 = lo2 = np.inf
         hi0 = hi1 = hi2 = -np.inf
         for i in range(n):
-            r0 = p[i, 0] - mx
-            r1 = p[i, 1] - my
-            r2 = p[i, 2] - yaw
+            r0 = q[0, i] - mx
+            r1 = q[1, i] - my
+            r2 = q[2, i] - yaw
             r2 -= _TWO_PI * np.rint(r2 * inv)
             cxx += r0 * r0
             cxy += r0 * r1
@@ -238,7 +275,7 @@ if ENABLED:
 
     # ----------------------------------------------------------- resampling
 
-    @_sig("int64[:](float64[:], float64[:])")
+    @_sig("int64[::1](float64[::1], float64[::1])")
     def sorted_search(c: F64_1D, e: F64_1D) -> I64_1D:
         """Roulette-wheel indices ``(len(e) - 1,)`` from exponentials ``e`` ``(n + 1,)``.
 
@@ -292,8 +329,8 @@ if ENABLED:
         return cur
 
     more_passes = _nb.njit(
-        ["int64[:](float32[:], int64[:], float64[:, :])",
-         "int64[:](float64[:], int64[:], float64[:, :])"],
+        ["int64[::1](float32[::1], int64[::1], float64[:, ::1])",
+         "int64[::1](float64[::1], int64[::1], float64[:, ::1])"],
         cache=True, nogil=True, error_model="numpy",
     )(_more_passes)
     more_passes.__doc__ = """``k`` further roulette passes over the set ``sel`` ``(n,)`` indexes.
@@ -308,15 +345,15 @@ if ENABLED:
     # ------------------------------------------------------------------ KLD
 
     @_sig(
-        "int64(float64[:, :], int64[:], int64[:], float64[:], float64[:], int64[:], int64[:], "
-        "int64, int64[:])"
+        "int64(float64[:, ::1], int64[::1], int64[::1], float64[::1], float64[::1], int64[::1], "
+        "int64[::1], int64, int64[::1])"
     )
-    def kld_stop(p: F64_2D, idx: I64_1D, order: I64_1D, scale: F64_1D, offset: F64_1D,
+    def kld_stop(q: F64_2D, idx: I64_1D, order: I64_1D, scale: F64_1D, offset: F64_1D,
                  coef: I64_1D, table: I64_1D, t0: int, kmax: I64_1D) -> int:
         """Number of draws KLD-sampling keeps; marks first hits in ``table``.
 
-        Draw ``i`` (time order) is particle ``idx[order[i]]`` of ``p``
-        ``(N, 3)``; its bin key is ``coef · int64(p·scale + offset)``; it is
+        Draw ``i`` (time order) is particle ``idx[order[i]]`` of the rows
+        ``q`` ``(3, N)``; its bin key is ``coef · int64(q·scale + offset)``; it is
         the first hit of its bin if ``table[key] > t0 + i`` (then set to
         it). With ``k_i`` the occupied bins after draw ``i``, returns the
         first ``i + 1`` with ``k_i <= kmax[i]``, else ``len(order)``.
@@ -324,10 +361,10 @@ if ENABLED:
         nmax = order.shape[0]
         k = 0
         for i in range(nmax):
-            q = idx[order[i]]
-            key = (coef[0] * np.int64(p[q, 0] * scale[0] + offset[0])
-                   + coef[1] * np.int64(p[q, 1] * scale[1] + offset[1])
-                   + coef[2] * np.int64(p[q, 2] * scale[2] + offset[2]))
+            m = idx[order[i]]
+            key = (coef[0] * np.int64(q[0, m] * scale[0] + offset[0])
+                   + coef[1] * np.int64(q[1, m] * scale[1] + offset[1])
+                   + coef[2] * np.int64(q[2, m] * scale[2] + offset[2]))
             t = t0 + i
             if table[key] > t:
                 table[key] = t
@@ -338,24 +375,25 @@ if ENABLED:
 
     def warmup() -> None:
         """Run every kernel once on a tiny input (loads the cache; no-op cost after)."""
-        p = np.zeros((1, 3))
+        q = np.zeros((3, 1))
         z32 = np.zeros((3, 1), dtype=np.float32)
         cs = np.ones((2, 1), dtype=np.float32)
-        motion(p, z32, cs, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        motion(q, z32, cs, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         one = np.ones(1, dtype=np.float32)
-        weights_cumsum(p, one, one, one, one, one, np.float32(1.0), False, np.float32(0.0),
-                       np.float32(0.0), one, np.float32(1.0), np.float32(1.0), np.float32(1.0),
-                       np.float32(2.0), np.float32(2.0), 3)
-        summary(p, cs)
+        f1 = np.float32(1.0)
+        e = np.empty((1, 1), dtype=np.float32)
+        weight_exponents(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, e, one)
+        weights_cumsum(e, one, f1, one)
+        summary(q, cs)
         c = np.ones(1)
         sorted_search(c, np.ones(2))
         sel = np.zeros(1, dtype=np.int64)
         more_passes(one, sel, np.ones((1, 2)))
         more_passes(c, sel, np.ones((1, 2)))
-        kld_stop(p, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
+        kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
 
 else:
-    motion = weights_cumsum = summary = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
+    motion = weight_exponents = weights_cumsum = summary = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
 
     def warmup() -> None:
         """No kernels (numpy path): nothing to warm up."""

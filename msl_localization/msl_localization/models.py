@@ -189,7 +189,7 @@ def sample_motion(
     rng.standard_normal(out=work[:3], dtype=np.float32)
     if _kernels.ENABLED:  # the same sum in one pass (float64 instead of the float32 product)
         return _kernels.motion(
-            particles, work[:3], work[3:5], math.sqrt(var_xy + ex[0] ** 2),
+            _kernels.rows(particles), work[:3], work[3:5], math.sqrt(var_xy + ex[0] ** 2),
             math.sqrt(var_xy + ex[1] ** 2), math.sqrt(var_yaw + ex[2] ** 2), d0, d1, d2,
         ).T
     a = np.array(

@@ -74,7 +74,7 @@ def sorted_uniforms(rng: np.random.Generator, n: int) -> NDArray[np.float64]:
 def multinomial_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
     """:func:`multinomial` from the cumulative sum ``c`` ``(N,)`` of the weights."""
     if _kernels.ENABLED:  # same draws, same indices: merge walk instead of searchsorted
-        return _kernels.sorted_search(c, rng.standard_exponential(n + 1))
+        return _kernels.sorted_search(np.ascontiguousarray(c), rng.standard_exponential(n + 1))
     s = rng.standard_exponential(n + 1).cumsum()
     pos = s[:-1]
     pos *= c[-1] / s[-1]  # sorted U(0, 1) order statistics times the total
