@@ -470,6 +470,8 @@ def information_floor(
 
 def take_rows(p: FloatArray, idx: NDArray[np.int64]) -> FloatArray:
     """``p[idx]`` for particles ``(N, 3)``, returned with contiguous columns."""
+    if _kernels.ENABLED and idx.dtype == np.int64:
+        return _kernels.gather(_kernels.rows(p), np.ascontiguousarray(idx)).T
     return p.T.take(idx, axis=1).T
 
 
@@ -624,6 +626,8 @@ class ParticleFilter:
         self._tempered = config.tempered
         self._free = FreeLookup(grid_map)
         self._free_args = self._free.kernel_args() if _kernels.ENABLED else ()
+        self._kargs_for: object = None  # the reading geometry of ``_kargs``
+        self._kargs: tuple = ()
         _warmup_kernels()
         self._bin_yaw = math.radians(config.kld_bin_yaw_deg)
         self._alphas = config.alphas
@@ -798,18 +802,25 @@ class ParticleFilter:
         """:meth:`_weights` and the float64 cumulative sum ``(N,)`` of the weights."""
         pr = self._prepared(reading)
         g = pr.geometry
-        if g.linear and _kernels.ENABLED:  # likelihood × free cell and cumsum, one pass
-            ref = g.ref32
-            rx, ry = (np.float32(0.0), np.float32(0.0)) if ref is None else ref[:, 0]
+        if g.linear and _kernels.ENABLED:  # likelihood × free cell and cumsum, fused
+            if g is not self._kargs_for:
+                ref = g.ref32
+                rx, ry = (np.float32(0.0), np.float32(0.0)) if ref is None else ref[:, 0]
+                self._kargs = (
+                    g.b32[0, :, 0], g.b32[1, :, 0], g.nhiv32[:, 0], ref is not None, rx, ry,
+                    *self._free_args, g.gain32[:, 0], g.floor32,
+                )
+                self._kargs_for = g
+            bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = self._kargs
             n = particles.shape[0]
-            e = np.empty((g.nhiv32.shape[0], n), dtype=np.float32)
+            e = np.empty((nhiv.shape[0], n), dtype=np.float32)
             free = np.empty(n, dtype=np.float32)
             _kernels.weight_exponents(
-                _kernels.rows(particles), g.b32[0, :, 0], g.b32[1, :, 0], pr.z32[:, 0], g.nhiv32[:, 0],
-                ref is not None, rx, ry, *self._free_args, e, free,
+                _kernels.rows(particles), bx, by, pr.z32[:, 0], nhiv, has_ref, rx, ry,
+                tab, sc, ox, oy, hx, hy, st, e, free,
             )
             np.exp(e, out=e)  # numpy's SIMD exp
-            w, c = _kernels.weights_cumsum(e, g.gain32[:, 0], g.floor32, free)
+            w, c = _kernels.weights_cumsum(e, gain, fl, free)
             return w, 0.0, c
         w, scale = self._weights(particles, reading)
         return w, scale, w.cumsum(dtype=np.float64)

@@ -214,7 +214,7 @@ if ENABLED:
     @_sig("Tuple((float64[::1], float64[:, ::1], float64[::1]))(float64[:, ::1], "
           "float32[:, ::1])")
     def summary(q: F64_2D, cs: F32_2D) -> tuple[F64_1D, F64_2D, F64_1D]:
-        """Mean ``(3,)``, covariance ``(3, 3)`` and spread ``(3,)`` of particle rows ``q`` ``(3, N)``.
+        """Mean ``(3,)``, covariance ``(3, 3)``, spread ``(3,)`` of particle rows ``q`` ``(3, N)``.
 
         ``cs`` ``(2, N)`` float32: ``cos θ``, ``sin θ`` of the yaws
         (:func:`~msl_localization.models.cos_sin_rows`). Yaw: circular mean
@@ -275,6 +275,33 @@ if ENABLED:
 
     # ----------------------------------------------------------- resampling
 
+    @_sig("float64[:, ::1](float64[:, ::1], int64[::1])")
+    def gather(q: F64_2D, idx: I64_1D) -> F64_2D:
+        """Rows ``q[:, idx]`` ``(3, n)`` of particle rows ``q`` ``(3, N)`` (``idx`` in range)."""
+        n = idx.shape[0]
+        out = np.empty((3, n))
+        for i in range(n):
+            j = idx[i]
+            out[0, i] = q[0, j]
+            out[1, i] = q[1, j]
+            out[2, i] = q[2, j]
+        return out
+
+    @_nb.njit(cache=True, nogil=True, error_model="numpy")
+    def _walk(c: F64_1D, s: F64_1D, f: float, out: I64_1D) -> None:
+        """``out[i]`` = first ``j`` with ``c[j] > s[i]·f``, at most ``len(c) - 1``.
+
+        ``s`` ascending: a merge walk (measured: 3× faster than a branch-free
+        walk and than ``np.searchsorted`` at 1,000 particles).
+        """
+        last = c.shape[0] - 1
+        j = 0
+        for i in range(out.shape[0]):
+            pos = s[i] * f
+            while j < last and c[j] <= pos:
+                j += 1
+            out[i] = j
+
     @_sig("int64[::1](float64[::1], float64[::1])")
     def sorted_search(c: F64_1D, e: F64_1D) -> I64_1D:
         """Roulette-wheel indices ``(len(e) - 1,)`` from exponentials ``e`` ``(n + 1,)``.
@@ -291,15 +318,8 @@ if ENABLED:
         for i in range(m):
             acc += e[i]
             s[i] = acc
-        f = c[c.shape[0] - 1] / s[n]
-        last = c.shape[0] - 1
         out = np.empty(n, dtype=np.int64)
-        j = 0
-        for i in range(n):
-            pos = s[i] * f
-            while j < last and c[j] <= pos:
-                j += 1
-            out[i] = j
+        _walk(c, s, c[c.shape[0] - 1] / s[n], out)
         return out
 
     def _more_passes(w: NDArray, sel: I64_1D, e: F64_2D) -> I64_1D:
@@ -309,6 +329,7 @@ if ENABLED:
         s = np.empty(m)
         cur = sel.copy()
         nxt = np.empty(n, dtype=np.int64)
+        j = np.empty(n, dtype=np.int64)
         for p in range(k):
             acc = 0.0
             for i in range(m):
@@ -318,13 +339,9 @@ if ENABLED:
             for i in range(n):
                 acc += np.float64(w[cur[i]])
                 c[i] = acc
-            f = c[n - 1] / s[m - 1]
-            j = 0
+            _walk(c, s, c[n - 1] / s[m - 1], j)
             for i in range(n):
-                pos = s[i] * f
-                while j < n - 1 and c[j] <= pos:
-                    j += 1
-                nxt[i] = cur[j]
+                nxt[i] = cur[j[i]]
             cur, nxt = nxt, cur
         return cur
 
@@ -387,13 +404,15 @@ if ENABLED:
         summary(q, cs)
         c = np.ones(1)
         sorted_search(c, np.ones(2))
+        gather(q, np.zeros(1, dtype=np.int64))
         sel = np.zeros(1, dtype=np.int64)
         more_passes(one, sel, np.ones((1, 2)))
         more_passes(c, sel, np.ones((1, 2)))
         kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
 
 else:
-    motion = weight_exponents = weights_cumsum = summary = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
+    motion = weight_exponents = weights_cumsum = summary = None  # type: ignore[assignment]
+    gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
 
     def warmup() -> None:
         """No kernels (numpy path): nothing to warm up."""
