@@ -812,15 +812,10 @@ class ParticleFilter:
                 )
                 self._kargs_for = g
             bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = self._kargs
-            n = particles.shape[0]
-            e = np.empty((nhiv.shape[0], n), dtype=np.float32)
-            free = np.empty(n, dtype=np.float32)
-            _kernels.weight_exponents(
+            w, c = _kernels.weights_fused(
                 _kernels.rows(particles), bx, by, pr.z32[:, 0], nhiv, has_ref, rx, ry,
-                tab, sc, ox, oy, hx, hy, st, e, free,
+                tab, sc, ox, oy, hx, hy, st, gain, fl,
             )
-            np.exp(e, out=e)  # numpy's SIMD exp
-            w, c = _kernels.weights_cumsum(e, gain, fl, free)
             return w, 0.0, c
         w, scale = self._weights(particles, reading)
         return w, scale, w.cumsum(dtype=np.float64)

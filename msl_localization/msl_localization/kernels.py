@@ -209,6 +209,56 @@ if ENABLED:
             c[i] = tot
         return w, c
 
+    @_nb.njit(cache=True, nogil=True, error_model="numpy")
+    def _exp_nonpos_inplace(x: F32_1D, ni: NDArray[np.int32]) -> None:
+        """``x = exp(x)`` in float32 for ``x <= 0`` (``ni``: int32 scratch, same size).
+
+        Cephes ``expf``: Cody–Waite reduction and a degree-6 polynomial (~2e-7
+        relative); below ``ln(FLT_MIN)`` clamped there (~1e-38 instead of a
+        denormal or 0). ``2^n`` from the exponent bits. No libm call, so both
+        loops vectorise (numba's scalar ``exp`` is 8× slower than numpy's SIMD
+        one here).
+        """
+        lo = np.float32(-87.33654)
+        for i in range(x.shape[0]):
+            v = x[i]
+            v = v if v > lo else lo
+            n = np.rint(v * np.float32(1.44269504088896341))
+            r = v - n * np.float32(0.693359375) - n * np.float32(-2.12194440e-4)
+            p = ((((np.float32(1.9875691500e-4) * r + np.float32(1.3981999507e-3)) * r
+                   + np.float32(8.3334519073e-3)) * r + np.float32(4.1665795894e-2)) * r
+                 + np.float32(1.6666665459e-1)) * r + np.float32(5.0000001201e-1)
+            x[i] = p * (r * r) + r + np.float32(1.0)
+            ni[i] = (np.int32(n) + np.int32(127)) << np.int32(23)
+        pw = ni.view(np.float32)
+        for i in range(x.shape[0]):
+            x[i] *= pw[i]
+
+    @_sig(
+        "Tuple((float32[::1], float64[::1]))(float64[:, ::1], float32[::1], float32[::1], "
+        "float32[::1], float32[::1], boolean, float32, float32, float32[::1], float32, float32, "
+        "float32, float32, float32, int64, float32[::1], float32)"
+    )
+    def weights_fused(q: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D,
+                      has_ref: bool, rx: np.float32, ry: np.float32, table: F32_1D,
+                      scale: np.float32, ox: np.float32, oy: np.float32, hx: np.float32,
+                      hy: np.float32, stride: int, gain: F32_1D,
+                      floor: np.float32) -> tuple[F32_1D, F64_1D]:
+        """:func:`weight_exponents`, ``exp`` and :func:`weights_cumsum` in one call.
+
+        Same arguments as those two; ``exp`` by :func:`_exp_nonpos_inplace`
+        instead of numpy's (the exponents are ``<= 0``).
+        Returns the weights ``(N,)`` float32 and their cumulative sum ``(N,)``.
+        """
+        n = q.shape[1]
+        k = bx.shape[0]
+        e = np.empty((k, n), dtype=np.float32)
+        free = np.empty(n, dtype=np.float32)
+        weight_exponents(q, bx, by, z, nhiv, has_ref, rx, ry, table, scale, ox, oy, hx, hy,
+                         stride, e, free)
+        _exp_nonpos_inplace(e.ravel(), np.empty(k * n, dtype=np.int32))
+        return weights_cumsum(e, gain, floor, free)
+
     # -------------------------------------------------------------- summary
 
     @_sig("Tuple((float64[::1], float64[:, ::1], float64[::1]))(float64[:, ::1], "
@@ -401,6 +451,7 @@ if ENABLED:
         e = np.empty((1, 1), dtype=np.float32)
         weight_exponents(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, e, one)
         weights_cumsum(e, one, f1, one)
+        weights_fused(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, one, f1)
         summary(q, cs)
         c = np.ones(1)
         sorted_search(c, np.ones(2))
@@ -411,7 +462,7 @@ if ENABLED:
         kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
 
 else:
-    motion = weight_exponents = weights_cumsum = summary = None  # type: ignore[assignment]
+    motion = weight_exponents = weights_cumsum = weights_fused = summary = None  # type: ignore[assignment]
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
 
     def warmup() -> None:

@@ -8,7 +8,8 @@ Tolerances: index results (resampling, KLD) must be identical. float64
 results differ only by summation order (1e-12 relative). The motion kernel
 adds the noise and increment in float64 where numpy uses a float32 matrix
 product: 1e-5 m / rad for increments of ~1 m. float32 paths (weights; the
-cos/sin rows): 1e-5 relative (``exp`` implementations differ by ulps); the
+cos/sin rows): 1e-5 relative (the kernel's polynomial ``exp`` is within
+1e-6 of numpy's, tested); the
 circular mean yaw comes from float32 cos/sin sums (numpy: float32 dot,
 kernel: float64 accumulation): 1e-5 rad on concentrated sets.
 """
@@ -121,6 +122,19 @@ def test_weights_kernel_equals_numpy_and_zeroes_off_map_and_nan(
     if not bad.any():
         np.testing.assert_allclose(c, c_ref, rtol=1e-5, atol=0)
     np.testing.assert_allclose(c, np.cumsum(w, dtype=np.float64), rtol=1e-12)
+
+
+def test_exp_kernel_equals_numpy_exp_for_nonpositive_arguments() -> None:
+    x = np.concatenate([[0.0, -1e-8, -87.0, -87.3, -88.0, -1e4],
+                        -np.random.default_rng(0).random(20000) * 90.0]).astype(np.float32)
+    y = x.copy()
+    kernels._exp_nonpos_inplace(y, np.empty(x.size, dtype=np.int32))
+    ref = np.exp(x)
+    normal = ref >= np.finfo(np.float32).tiny
+    np.testing.assert_allclose(y[normal], ref[normal], rtol=1e-6, atol=0)
+    # below ln(FLT_MIN) the kernel clamps: at most FLT_MIN where numpy gives a denormal or 0
+    assert np.all(y[~normal] <= np.finfo(np.float32).tiny * 1.0001)
+    assert y[0] == 1.0
 
 
 @pytest.mark.parametrize("n", [1, 2, 1000])
