@@ -349,9 +349,8 @@ def _summary(
     given), reused by the next motion.
     """
     if weights is None and _kernels.ENABLED:  # the same in one fused pass
-        q = _kernels.rows(particles)
-        cs = cos_sin_rows(q[2], cs_out)  # numpy's SIMD cos (numba's scalar cos is slower)
-        mean_, cov_, spread_ = _kernels.summary(q, cs)
+        cs = np.empty((2, particles.shape[0]), dtype=np.float32) if cs_out is None else cs_out
+        mean_, cov_, spread_ = _kernels.summary(_kernels.rows(particles), cs)
         return Estimate(mean_, cov_), spread_, cs
     q = particles.T  # (3, N) view: contiguous rows in the filter's layout
     n = q.shape[1]

@@ -261,13 +261,55 @@ if ENABLED:
 
     # -------------------------------------------------------------- summary
 
+    @_nb.njit(cache=True, nogil=True, error_model="numpy")
+    def _cos32(x: np.float32) -> np.float32:
+        """``cos(x)`` in float32 (Cephes ``cosf``: reduction by π/4 in three parts and
+        the degree-4/3 polynomials, ~1e-7 absolute for ``|x| < 8192``; no libm call)."""
+        f32 = np.float32
+        a = x if x >= f32(0.0) else -x
+        j = np.int64(a * f32(1.27323954473516))
+        y = f32(j)
+        if j & 1:
+            j += 1
+            y += f32(1.0)
+        j &= 7
+        sign = f32(1.0)
+        if j > 3:
+            j -= 4
+            sign = -sign
+        if j > 1:
+            sign = -sign
+        a = ((a - y * f32(0.78515625)) - y * f32(2.4187564849853515625e-4)) \
+            - y * f32(3.77489497744594108e-8)
+        z = a * a
+        if j == 1 or j == 2:
+            r = ((f32(-1.9515295891e-4) * z + f32(8.3321608736e-3)) * z
+                 - f32(1.6666654611e-1)) * z * a + a
+        else:
+            r = ((f32(2.443315711809948e-5) * z - f32(1.388731625493765e-3)) * z
+                 + f32(4.166664568298827e-2)) * z * z - f32(0.5) * z + f32(1.0)
+        return sign * r
+
+    @_sig("void(float64[::1], float32[:, ::1])")
+    def cos_sin(yaw: F64_1D, cs: F32_2D) -> None:
+        """``cs`` ``(2, N)`` float32 = ``cos θ``, ``cos(θ - π/2)`` of yaws ``(N,)``.
+
+        As :func:`~msl_localization.models.cos_sin_rows` (float32 argument,
+        ``sin`` as a shifted ``cos``), with :func:`_cos32` (within 2e-7 of
+        numpy's float32 ``cos``, tested).
+        """
+        for i in range(yaw.shape[0]):
+            t = np.float32(yaw[i])
+            cs[0, i] = _cos32(t)
+            cs[1, i] = _cos32(t - _HALF_PI32)
+
     @_sig("Tuple((float64[::1], float64[:, ::1], float64[::1]))(float64[:, ::1], "
           "float32[:, ::1])")
     def summary(q: F64_2D, cs: F32_2D) -> tuple[F64_1D, F64_2D, F64_1D]:
         """Mean ``(3,)``, covariance ``(3, 3)``, spread ``(3,)`` of particle rows ``q`` ``(3, N)``.
 
-        ``cs`` ``(2, N)`` float32: ``cos θ``, ``sin θ`` of the yaws
-        (:func:`~msl_localization.models.cos_sin_rows`). Yaw: circular mean
+        Writes ``cos θ``, ``sin θ`` of the yaws into ``cs`` ``(2, N)`` float32
+        (as :func:`cos_sin`), reused by the next motion. Yaw: circular mean
         ``atan2(Σ sin, Σ cos)``; residuals wrapped to ``[-π, π]``; spread =
         max − min per dimension of the residuals; covariance ``Σ r rᵀ / N``.
         """
@@ -277,8 +319,13 @@ if ENABLED:
         sc = 0.0
         ss = 0.0
         for i in range(n):
-            sc += np.float64(cs[0, i])
-            ss += np.float64(cs[1, i])
+            t = np.float32(q[2, i])
+            a = _cos32(t)
+            b = _cos32(t - _HALF_PI32)
+            cs[0, i] = a
+            cs[1, i] = b
+            sc += np.float64(a)
+            ss += np.float64(b)
             sxx += q[0, i]
             syy += q[1, i]
         mx = sxx / n
@@ -453,6 +500,7 @@ if ENABLED:
         weights_cumsum(e, one, f1, one)
         weights_fused(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, one, f1)
         summary(q, cs)
+        cos_sin(q[0], cs)
         c = np.ones(1)
         sorted_search(c, np.ones(2))
         gather(q, np.zeros(1, dtype=np.int64))
@@ -462,7 +510,8 @@ if ENABLED:
         kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
 
 else:
-    motion = weight_exponents = weights_cumsum = weights_fused = summary = None  # type: ignore[assignment]
+    motion = weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
+    cos_sin = summary = None  # type: ignore[assignment]
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
 
     def warmup() -> None:

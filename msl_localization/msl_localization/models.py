@@ -113,6 +113,9 @@ def cos_sin_rows(yaw: ArrayLike, out: NDArray[np.float32] | None = None) -> NDAr
     """
     th = np.asarray(yaw)
     cs = np.empty((2, th.shape[0]), dtype=np.float32) if out is None else out
+    if _kernels.ENABLED and cs.flags.c_contiguous:  # one pass, polynomial float32 cos
+        _kernels.cos_sin(np.ascontiguousarray(th, dtype=np.float64), cs)
+        return cs
     cs[0] = th
     np.subtract(cs[0], np.float32(math.pi / 2), out=cs[1])
     return np.cos(cs, out=cs)

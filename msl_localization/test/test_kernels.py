@@ -26,7 +26,13 @@ import pytest
 
 from msl_localization import kernels
 from msl_localization.filters import FilterConfig, ParticleFilter, _summary
-from msl_localization.models import BeaconReading, GridMap, MotionNoise, sample_motion
+from msl_localization.models import (
+    BeaconReading,
+    GridMap,
+    MotionNoise,
+    cos_sin_rows,
+    sample_motion,
+)
 from msl_localization.resampling import multinomial_cumsum
 
 pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="numba kernels disabled")
@@ -137,6 +143,18 @@ def test_exp_kernel_equals_numpy_exp_for_nonpositive_arguments() -> None:
     assert y[0] == 1.0
 
 
+def test_cos_sin_kernel_equals_numpy_float32_trig(monkeypatch: pytest.MonkeyPatch) -> None:
+    rng = np.random.default_rng(2)
+    yaw = np.concatenate([[0.0, math.pi, -math.pi, math.pi / 2, -math.pi / 2, 1e-9, 40.0],
+                          rng.uniform(-math.pi, math.pi, 20000), rng.uniform(-50.0, 50.0, 500)])
+    got = cos_sin_rows(yaw)
+    with monkeypatch.context() as mp:
+        numpy_path(mp)
+        ref = cos_sin_rows(yaw)
+    assert got.dtype == np.float32 and got.shape == (2, yaw.size)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=2e-7)
+
+
 @pytest.mark.parametrize("n", [1, 2, 1000])
 @pytest.mark.parametrize("yaw_center", [0.0, math.pi, -math.pi + 0.05, 2.0])
 def test_summary_kernel_equals_numpy_across_pi(
@@ -149,7 +167,7 @@ def test_summary_kernel_equals_numpy_across_pi(
     with monkeypatch.context() as mp:
         numpy_path(mp)
         est_ref, spread_ref, cs_ref = _summary(p)
-    np.testing.assert_allclose(cs, cs_ref, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(cs, cs_ref, rtol=0, atol=2e-7)
     np.testing.assert_allclose(est.pose[:2], est_ref.pose[:2], rtol=1e-12, atol=1e-12)
     assert abs(wrapped_diff(est.pose[2], est_ref.pose[2])) < 1e-5
     np.testing.assert_allclose(est.cov, est_ref.cov, rtol=1e-4, atol=1e-8)
