@@ -32,7 +32,8 @@ each, no type-dependent recompiles) with ``cache=True``: the first import
 ever compiles (seconds, docs/localization.md) and writes the cache next to
 this file (``__pycache__``), or in numba's user-wide cache directory
 (``NUMBA_CACHE_DIR``, else ``~/.cache/numba``) if that is not writable;
-later imports load it. Compilation happens at import, so a node that has
+later imports load it. If no cache directory is writable the kernels are
+compiled at every import, with one warning. Compilation happens at import, so a node that has
 imported the filter never compiles inside a tick; :func:`warmup` runs each
 kernel once on a tiny input.
 """
@@ -84,9 +85,28 @@ def rows(p: F64_2D) -> F64_2D:
     return q if q.flags.c_contiguous else np.ascontiguousarray(q)
 
 
+
+def _probe() -> None:  # pragma: no cover - never called; only located for the cache
+    pass
+
+
+_CACHE = False
+"""True when numba can cache the kernels (an in-tree or user-wide cache directory is writable)."""
+if ENABLED:
+    try:
+        _nb.njit(cache=True)(_probe)  # finds a cache locator now; compiles nothing
+        _CACHE = True
+    except RuntimeError as _e:  # no writable cache directory: compile at every start
+        warnings.warn(
+            f"numba cannot cache the particle-filter kernels ({_e}); they are compiled at "
+            "every start (set NUMBA_CACHE_DIR to a writable directory)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+
 if ENABLED:
     def _sig(s: str) -> Callable[[Callable], Callable]:
-        return _nb.njit(s, cache=True, nogil=True, error_model="numpy")
+        return _nb.njit(s, cache=_CACHE, nogil=True, error_model="numpy")
 
     # ------------------------------------------------------------------ motion
 
@@ -209,7 +229,7 @@ if ENABLED:
             c[i] = tot
         return w, c
 
-    @_nb.njit(cache=True, nogil=True, error_model="numpy")
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy")
     def _exp_nonpos_inplace(x: F32_1D, ni: NDArray[np.int32]) -> None:
         """``x = exp(x)`` in float32 for ``x <= 0`` (``ni``: int32 scratch, same size).
 
@@ -261,7 +281,7 @@ if ENABLED:
 
     # -------------------------------------------------------------- summary
 
-    @_nb.njit(cache=True, nogil=True, error_model="numpy")
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy")
     def _cos32(x: np.float32) -> np.float32:
         """``cos(x)`` in float32 (Cephes ``cosf``: reduction by π/4 in three parts and
         the degree-4/3 polynomials, ~1e-7 absolute for ``|x| < 8192``; no libm call)."""
@@ -384,7 +404,7 @@ if ENABLED:
             out[2, i] = q[2, j]
         return out
 
-    @_nb.njit(cache=True, nogil=True, error_model="numpy")
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy")
     def _walk(c: F64_1D, s: F64_1D, f: float, out: I64_1D) -> None:
         """``out[i]`` = first ``j`` with ``c[j] > s[i]·f``, at most ``len(c) - 1``.
 
@@ -445,7 +465,7 @@ if ENABLED:
     more_passes = _nb.njit(
         ["int64[::1](float32[::1], int64[::1], float64[:, ::1])",
          "int64[::1](float64[::1], int64[::1], float64[:, ::1])"],
-        cache=True, nogil=True, error_model="numpy",
+        cache=_CACHE, nogil=True, error_model="numpy",
     )(_more_passes)
     more_passes.__doc__ = """``k`` further roulette passes over the set ``sel`` ``(n,)`` indexes.
 
