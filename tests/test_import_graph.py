@@ -41,6 +41,7 @@ DEPENDENCY_KEY = {
     "mcap": "python3-mcap", "mcap_ros2": "python3-mcap", "tqdm": "python3-tqdm",
     "distributed": "python3-distributed", "dask": "python3-distributed",
     "hypothesis": "python3-hypothesis", "zstandard": "python3-zstandard",
+    "numba": "python3-numba",
     "rclpy": "rclpy", "ament_index_python": "ament_index_python",
     "builtin_interfaces": "builtin_interfaces", "std_msgs": "std_msgs",
     "geometry_msgs": "geometry_msgs", "nav_msgs": "nav_msgs", "rosgraph_msgs": "rosgraph_msgs",

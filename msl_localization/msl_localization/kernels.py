@@ -8,16 +8,23 @@ reference; ``test/test_kernels.py`` checks every kernel against them.
 
 * :func:`motion` — compose the odometry increment, add the noise, wrap yaw
   (:func:`~msl_localization.models.sample_motion`);
-* :func:`weight_exponents` + ``numpy.exp`` (SIMD; numba's scalar ``exp``
-  is 8× slower here) + :func:`weights_cumsum` — likelihood × free-cell
-  indicator and its float64 cumulative sum (:func:`~msl_localization.models.likelihood32`,
+* :func:`weights_fused` (= :func:`weight_exponents`, a polynomial float32
+  ``exp`` and :func:`weights_cumsum`) — likelihood × free-cell indicator and
+  its float64 cumulative sum (:func:`~msl_localization.models.likelihood32`,
   :class:`~msl_localization.filters.FreeLookup`);
 * :func:`summary` — mean, circular-mean yaw, covariance with wrapped yaw
   residuals, spread, and the float32 cos/sin rows of the next motion
-  (:func:`~msl_localization.filters._summary`);
+  (:func:`~msl_localization.filters._summary`); :func:`cos_sin` alone
+  (:func:`~msl_localization.models.cos_sin_rows`);
+* :func:`gather` — resampled particle rows
+  (:func:`~msl_localization.filters.take_rows`);
 * :func:`sorted_search` / :func:`more_passes` — roulette-wheel index search
   from sorted uniforms by a merge walk (``searchsorted(side="right")``);
 * :func:`kld_stop` — KLD-sampling's bin keys and first-hit counting.
+
+numba's scalar ``exp`` and ``cos`` call libm (8× slower here than numpy's
+SIMD loops), so the kernels use float32 Cephes polynomials that compile to
+plain arithmetic (within 1e-6 relative / 2e-7 absolute of numpy's, tested).
 
 Random numbers are never drawn here: the callers draw them from the filter's
 own ``numpy.random.Generator`` exactly as the numpy path does and pass them
