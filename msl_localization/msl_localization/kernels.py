@@ -345,14 +345,13 @@ if ENABLED:
         syy = 0.0
         sc = 0.0
         ss = 0.0
-        for i in range(n):
+        for i in range(n):  # no reduction in this loop: it vectorises (branch-free cos)
             t = np.float32(q[2, i])
-            a = _cos32(t)
-            b = _cos32(t - _HALF_PI32)
-            cs[0, i] = a
-            cs[1, i] = b
-            sc += np.float64(a)
-            ss += np.float64(b)
+            cs[0, i] = _cos32(t)
+            cs[1, i] = _cos32(t - _HALF_PI32)
+        for i in range(n):
+            sc += np.float64(cs[0, i])
+            ss += np.float64(cs[1, i])
             sxx += q[0, i]
             syy += q[1, i]
         mx = sxx / n
