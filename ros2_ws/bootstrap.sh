@@ -97,6 +97,14 @@ if [ "${#changed[@]}" -gt 0 ]; then
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       >"$WS/log/last_build.txt" 2>&1) || { cat "$WS/log/last_build.txt" >&2; log "colcon build failed"; exit 1; }
   for p in "${changed[@]}"; do pkg_hash "$p" > "$STAMPS/pkg_$p"; done
+  if [[ " ${changed[*]} " == *" msl_localization "* ]]; then
+    # compile the particle filter's numba kernels into their cache now (~10 s once),
+    # so that the first localization node does not (docs/localization.md "Speed")
+    log "compiling msl_localization numba kernels (cache)"
+    PYTHONPATH="$ROOT/msl_localization:${PYTHONPATH:-}" "$VENV/bin/python" \
+      -c "import msl_localization.kernels as k; k.warmup()" \
+      || log "kernel warm-up failed (the filter compiles on first import instead)"
+  fi
 else
   log "nothing changed"
 fi
