@@ -468,7 +468,11 @@ def information_floor(
 
 
 def take_rows(p: FloatArray, idx: NDArray[np.int64]) -> FloatArray:
-    """``p[idx]`` for particles ``(N, 3)``, returned with contiguous columns."""
+    """``p[idx]`` for particles ``(N, 3)``, returned with contiguous columns.
+
+    ``idx`` ``(n,)`` in ``[0, N)`` (the kernel path raises ``IndexError``
+    for a negative index instead of wrapping around).
+    """
     if _kernels.ENABLED and idx.dtype == np.int64:
         return _kernels.gather(_kernels.rows(p), np.ascontiguousarray(idx)).T
     return p.T.take(idx, axis=1).T

@@ -86,10 +86,12 @@ def rows(p: F64_2D) -> F64_2D:
     """Particles ``(N, 3)`` as C-contiguous rows ``(3, N)`` (a view in the filter's layout).
 
     The filter keeps particles with contiguous columns (Fortran order), so
-    ``p.T`` is already C-contiguous; other layouts are copied.
+    ``p.T`` is already C-contiguous float64; other layouts and dtypes are copied.
     """
-    q = p.T
-    return q if q.flags.c_contiguous else np.ascontiguousarray(q)
+    q = np.asarray(p).T
+    if q.dtype == np.float64 and q.flags.c_contiguous:
+        return q
+    return np.ascontiguousarray(q, dtype=np.float64)
 
 
 
@@ -400,11 +402,17 @@ if ENABLED:
 
     @_sig("float64[:, ::1](float64[:, ::1], int64[::1])")
     def gather(q: F64_2D, idx: I64_1D) -> F64_2D:
-        """Rows ``q[:, idx]`` ``(3, n)`` of particle rows ``q`` ``(3, N)`` (``idx`` in range)."""
+        """Rows ``q[:, idx]`` ``(3, n)`` of particle rows ``q`` ``(3, N)``.
+
+        Raises ``IndexError`` for an index outside ``[0, N)`` (no wrap-around).
+        """
         n = idx.shape[0]
+        m = q.shape[1]
         out = np.empty((3, n))
         for i in range(n):
             j = idx[i]
+            if j < 0 or j >= m:
+                raise IndexError("particle index out of range")
             out[0, i] = q[0, j]
             out[1, i] = q[1, j]
             out[2, i] = q[2, j]
@@ -505,6 +513,8 @@ if ENABLED:
             key = (coef[0] * np.int64(q[0, m] * scale[0] + offset[0])
                    + coef[1] * np.int64(q[1, m] * scale[1] + offset[1])
                    + coef[2] * np.int64(q[2, m] * scale[2] + offset[2]))
+            if key < 0 or key >= table.shape[0]:
+                raise IndexError("KLD bin outside the map's table")
             t = t0 + i
             if table[key] > t:
                 table[key] = t

@@ -113,7 +113,7 @@ def cos_sin_rows(yaw: ArrayLike, out: NDArray[np.float32] | None = None) -> NDAr
     """
     th = np.asarray(yaw)
     cs = np.empty((2, th.shape[0]), dtype=np.float32) if out is None else out
-    if _kernels.ENABLED and cs.flags.c_contiguous:  # one pass, polynomial float32 cos
+    if _kernels.ENABLED and cs.dtype == np.float32 and cs.flags.c_contiguous:  # one pass
         _kernels.cos_sin(np.ascontiguousarray(th, dtype=np.float64), cs)
         return cs
     cs[0] = th

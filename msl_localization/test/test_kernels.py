@@ -264,6 +264,36 @@ def test_filter_runs_alike_with_and_without_kernels(
         assert abs(wrapped_diff(g[2], r[2])) < 1e-3
 
 
+def test_gather_equals_take_rows_and_rejects_out_of_range_indices(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from msl_localization.filters import take_rows
+
+    p = particles(50, np.random.default_rng(6))
+    idx = np.random.default_rng(7).integers(0, 50, 80)
+    got = take_rows(p, idx)
+    with monkeypatch.context() as mp:
+        numpy_path(mp)
+        ref = take_rows(p, idx)
+    np.testing.assert_array_equal(got, ref)
+    assert got.flags.f_contiguous
+    np.testing.assert_array_equal(take_rows(np.ascontiguousarray(p), idx[:1]), ref[:1])
+    with pytest.raises(IndexError):
+        take_rows(p, np.array([0, 50]))
+    with pytest.raises(IndexError):
+        take_rows(p, np.array([-1]))
+
+
+def test_summary_accepts_other_layouts_and_dtypes(monkeypatch: pytest.MonkeyPatch) -> None:
+    p = particles(20, np.random.default_rng(8))
+    est = _summary(np.ascontiguousarray(p).astype(np.float32))[0]
+    with monkeypatch.context() as mp:
+        numpy_path(mp)
+        ref = _summary(p.astype(np.float32).astype(np.float64))[0]
+    np.testing.assert_allclose(est.pose[:2], ref.pose[:2], rtol=1e-12)
+    np.testing.assert_allclose(est.cov, ref.cov, rtol=1e-4, atol=1e-8)
+
+
 def _probe(env: dict[str, str], code: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-W", "always", "-c", code], env={**os.environ, **env},
                           capture_output=True, text=True, timeout=120, check=True)
