@@ -66,7 +66,7 @@ try:
     if _MODE == "numpy":
         raise ImportError("MSL_PF_KERNELS=numpy")
     import numba as _nb
-except ImportError as _e:  # pragma: no cover - depends on the environment
+except Exception as _e:  # any failing numba import (missing, incompatible numpy, ...)
     _nb = None
     if _MODE != "numpy":
         warnings.warn(
@@ -92,7 +92,6 @@ def rows(p: F64_2D) -> F64_2D:
     if q.dtype == np.float64 and q.flags.c_contiguous:
         return q
     return np.ascontiguousarray(q, dtype=np.float64)
-
 
 
 def _probe() -> None:  # pragma: no cover - never called; only located for the cache
