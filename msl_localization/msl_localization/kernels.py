@@ -171,19 +171,12 @@ if ENABLED:
         for i in range(n):
             fx = np.float32(q[0, i]) * scale + ox
             fy = np.float32(q[1, i]) * scale + oy
-            # np.maximum(f, 0) then np.fmin(f, hi): NaN -> hi (the padding)
-            if fx != fx:
-                fx = hx
-            elif fx < zero:
-                fx = zero
-            elif fx > hx:
-                fx = hx
-            if fy != fy:
-                fy = hy
-            elif fy < zero:
-                fy = zero
-            elif fy > hy:
-                fy = hy
+            # clamp into the padded table (selects, no branches); NaN -> 0, a padding
+            # cell like numpy's NaN -> hi, so the indicator is the same (0)
+            fx = fx if fx > zero else zero
+            fx = fx if fx < hx else hx
+            fy = fy if fy > zero else zero
+            fy = fy if fy < hy else hy
             free[i] = table[np.int64(fy) * stride + np.int64(fx)]
         for j in range(k):
             bxj = bx[j]
@@ -222,18 +215,20 @@ if ENABLED:
         k, n = g.shape
         w = np.empty(n, dtype=np.float32)
         c = np.empty(n)
-        tot = 0.0
         zero = np.float32(0.0)
+        g0 = gain[0]
+        for i in range(n):  # loops over particles: they vectorise
+            w[i] = g[0, i] * g0 + floor
+        for j in range(1, k):
+            gj = gain[j]
+            for i in range(n):
+                w[i] *= g[j, i] * gj + floor
         for i in range(n):
             f = free[i]
-            wi = zero
-            if f != zero:
-                wi = g[0, i] * gain[0] + floor
-                for j in range(1, k):
-                    wi *= g[j, i] * gain[j] + floor
-                wi *= f
-            w[i] = wi
-            tot += np.float64(wi)
+            w[i] = w[i] * f if f != zero else zero
+        tot = 0.0
+        for i in range(n):
+            tot += np.float64(w[i])
             c[i] = tot
         return w, c
 
