@@ -291,26 +291,22 @@ if ENABLED:
         f32 = np.float32
         a = x if x >= f32(0.0) else -x
         j = np.int64(a * f32(1.27323954473516))
+        j += j & 1  # even octant boundary: reduce to [-π/4, π/4]
         y = f32(j)
-        if j & 1:
-            j += 1
-            y += f32(1.0)
         j &= 7
-        sign = f32(1.0)
-        if j > 3:
-            j -= 4
-            sign = -sign
-        if j > 1:
-            sign = -sign
+        # selects, not branches (the loop over particles vectorises)
+        hi = j > 3
+        j = j - 4 if hi else j
+        sign = f32(-1.0) if hi else f32(1.0)
+        sign = -sign if j > 1 else sign
         a = ((a - y * f32(0.78515625)) - y * f32(2.4187564849853515625e-4)) \
             - y * f32(3.77489497744594108e-8)
         z = a * a
-        if j == 1 or j == 2:
-            r = ((f32(-1.9515295891e-4) * z + f32(8.3321608736e-3)) * z
-                 - f32(1.6666654611e-1)) * z * a + a
-        else:
-            r = ((f32(2.443315711809948e-5) * z - f32(1.388731625493765e-3)) * z
-                 + f32(4.166664568298827e-2)) * z * z - f32(0.5) * z + f32(1.0)
+        rs = ((f32(-1.9515295891e-4) * z + f32(8.3321608736e-3)) * z
+              - f32(1.6666654611e-1)) * z * a + a
+        rc = ((f32(2.443315711809948e-5) * z - f32(1.388731625493765e-3)) * z
+              + f32(4.166664568298827e-2)) * z * z - f32(0.5) * z + f32(1.0)
+        r = rs if (j == 1 or j == 2) else rc
         return sign * r
 
     @_sig("void(float64[::1], float32[:, ::1])")
