@@ -23,12 +23,12 @@ import sys
 
 import numpy as np
 import pytest
+from test_filters import BEACONS, room  # the same room and beacons as the filter tests
 
 from msl_localization import kernels
 from msl_localization.filters import FilterConfig, ParticleFilter, _summary
 from msl_localization.models import (
     BeaconReading,
-    GridMap,
     MotionNoise,
     cos_sin_rows,
     sample_motion,
@@ -37,16 +37,6 @@ from msl_localization.resampling import multinomial_cumsum
 
 pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="numba kernels disabled")
 
-BEACONS = np.array([[0.0, 0.0], [12.0, 0.0], [12.0, 10.0], [0.0, 10.0]])
-
-
-def room() -> GridMap:
-    """12 m × 10 m, 1 m cells, border walls and an inner wall segment."""
-    g = np.zeros((10, 12), dtype=bool)
-    g[0, :] = g[-1, :] = True
-    g[:, 0] = g[:, -1] = True
-    g[3:7, 6] = True
-    return GridMap(g, 1.0)
 
 
 def particles(n: int, rng: np.random.Generator, yaw_center: float = 0.0) -> np.ndarray:
