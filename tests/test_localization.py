@@ -221,7 +221,8 @@ def test_node_survives_a_burst_of_malformed_messages(launch, ros):
 
 
 def test_invalid_parameters_exit_with_code_2(ros_env):
-    for params in (["-p", "variant:=amcl"], ["-p", "n_particles:=2"], ["-p", "robots:=['a/b']"]):
+    for params in (["-p", "variant:=amcl"], ["-p", "n_particles:=2"], ["-p", "robots:=['a/b']"],
+                   ["-p", "wait_pose_readers:=[1,2]"]):
         proc = subprocess.run(["localization-node", "--ros-args", *params], env=ros_env,
                               capture_output=True, text=True, timeout=60)
         assert proc.returncode == 2, (params, proc.stdout, proc.stderr)

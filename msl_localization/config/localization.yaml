@@ -36,3 +36,7 @@ localization:
     sensor_qos: best_effort       # odom / beacons subscriptions: best_effort (accepts both) | reliable
     tf_broadcast: true            # publish map -> <robot>/odom on /tf (AMCL's convention)
     transform_tolerance: 0.0      # s, future-date map -> odom by this much (AMCL)
+    # start gate (msl-mission sets these in lockstep): subscriptions /<robot>/pose must have
+    # matched before the first pose goes out; one count for all robots or one per robot
+    wait_pose_readers: [0]        # 0 = no wait
+    match_timeout: 15.0           # wall s the first pose waits for them at most

@@ -35,6 +35,15 @@ throttled warning; the node keeps running. It never reads
 ground truth. Parameters: :class:`LocalizationConfig` (defaults mirrored in
 ``config/localization.yaml``); invalid parameters stop it with exit code 2.
 
+Start gate. With ``wait_pose_readers`` (``msl-mission`` sets it in lockstep) a
+robot's outputs wait until its ``/<robot>/pose`` publisher matched that many
+subscriptions (or ``match_timeout`` wall s passed, then a warning names what was
+missing): a reader that matches late (the niced recorder, a controller) would
+miss the first poses. Readings are processed as they come; what an update
+publishes (pose, particles, transform) is held, the latest per robot, and sent
+when the gate opens. A re-sent first tick (the simulator re-sends it until every
+robot answered) is answered once the gate is open (:mod:`msl_runtime.start_gate`).
+
 Time. Poses and transforms carry the readings' stamps; ``use_sim_time`` (default
 false, as every ROS node) only affects the node's clock (log stamps).
 
@@ -74,6 +83,7 @@ from msl_runtime.errors import MapError
 from msl_runtime.geometry import map_to_odom
 from msl_runtime.msgconv import grid_from_msg, transform_msg
 from msl_runtime.ros_common import (
+    NodeStartGate,
     Throttle,
     drain_subscription,
     fast_publisher,
@@ -84,6 +94,7 @@ from msl_runtime.ros_common import (
     stamp_ns,
     to_time_msg,
 )
+from msl_runtime.start_gate import Need
 
 
 class _Robot:
@@ -119,6 +130,13 @@ class LocalizationNode(Node):
         self.robots = {name: _Robot(name, i, self.cfg.odom_wait)
                        for i, name in enumerate(self.cfg.robots)}
         self._create_endpoints()
+        # what an update publishes, held (the latest per robot) until the gate opens
+        self._held: dict[str, list[tuple[object, object]]] = {}
+        self.gate = NodeStartGate(self, [
+            Need(f"readers of {C.robot_topic(name, C.POSE)}",
+                 self.pub_pose[name].get_subscription_count, want)
+            for name, want in self.cfg.pose_readers().items()],
+            self.cfg.match_timeout, on_open=self._release_held)
         # Wall-clock timer: releases readings whose odometry did not come in time.
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(max(self.cfg.odom_wait / 2, 0.005), self._flush_pending,
@@ -219,7 +237,8 @@ class LocalizationNode(Node):
         if robot.pairer.dropped_stale > stale:
             last = self._pose_msg[name]
             if robot.updates and stamp_ns(last.header.stamp) == stamp_ns(msg.header.stamp):
-                self.pub_pose[name].publish(last)  # a re-sent tick (handshake): answer again
+                if self._gate_open():  # (while closed, its answer is held already)
+                    self.pub_pose[name].publish(last)  # a re-sent tick (handshake): again
             else:
                 self._warn(f"stale_{name}", f"{name}: dropping a beacon reading older than "
                                             "the last one processed")
@@ -277,17 +296,41 @@ class LocalizationNode(Node):
         m = self._pose_msg[robot.name]
         m.header.stamp = paired.stamp
         fill_pose_msg(m, est)
-        self.pub_pose[robot.name].publish(m)
+        out: list[tuple[object, object]] = [(self.pub_pose[robot.name], m)]
         k = self.cfg.particles_every
         if k and robot.updates % k == 0:
             pa = particles_msg(pf.particles, self.cfg.particles_max)
             pa.header.stamp = paired.stamp
-            self.pub_particles[robot.name].publish(pa)
+            out.append((self.pub_particles[robot.name], pa))
         if self.pub_tf is not None and paired.odom is not None:
             stamp = paired.stamp if not self.cfg.transform_tolerance else \
                 to_time_msg(t + self.cfg.transform_tolerance)
-            self.pub_tf.publish(TFMessage(transforms=[transform_msg(
-                C.MAP_FRAME, robot.odom_frame, map_to_odom(est.pose, paired.odom), stamp)]))
+            out.append((self.pub_tf, TFMessage(transforms=[transform_msg(
+                C.MAP_FRAME, robot.odom_frame, map_to_odom(est.pose, paired.odom), stamp)])))
+        if not self._gate_open():
+            if robot.name not in self._held:
+                self.get_logger().info(
+                    f"{robot.name}: holding the pose of t = {t:.3f} s until the pose readers "
+                    f"matched ({'; '.join(self.gate.gate.missing()) or 'opening'})")
+            self._held[robot.name] = out  # the latest update (m is refilled in place)
+            return
+        for pub, msg in out:
+            pub.publish(msg)
+
+    # ----------------------------------------------------------- start gate
+
+    def _gate_open(self) -> bool:
+        """True once the start gate opened (what was held goes out first)."""
+        if not self.gate.poll():
+            return False
+        self._release_held()
+        return True
+
+    def _release_held(self) -> None:
+        held, self._held = self._held, {}
+        for out in held.values():
+            for pub, msg in out:
+                pub.publish(msg)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -65,6 +65,20 @@ class LocalizationConfig:
     tf_broadcast: bool = param(True, "publish map -> <robot>/odom on /tf (AMCL's convention)")
     transform_tolerance: float = param(
         0.0, "future-date map -> odom by this much (AMCL's transform_tolerance)", "s")
+    # start gate (msl-mission sets these in lockstep; msl_runtime.start_gate)
+    wait_pose_readers: tuple[int, ...] = param(
+        (0,), "subscriptions /<robot>/pose must have matched before the node publishes "
+        "its first pose: one count for every robot or one per robot (robots' order); "
+        "0 = no wait. Until then the node updates its filters but holds what it publishes "
+        "(the simulator re-sends its first tick meanwhile)")
+    match_timeout: float = param(15.0, "wall time the first pose waits for those readers at "
+                                       "most", "s")
+
+    def pose_readers(self) -> dict[str, int]:
+        """The readers each robot's ``/<robot>/pose`` waits for (``wait_pose_readers``)."""
+        n = self.wait_pose_readers
+        counts = n * len(self.robots) if len(n) == 1 else n
+        return dict(zip(self.robots, counts, strict=True))
 
     def filter_config(self) -> FilterConfig:
         """The core's :class:`FilterConfig` (raises ParameterError naming the parameter)."""
@@ -112,6 +126,12 @@ class LocalizationConfig:
             sensor_subscription(self.sensor_qos)
         except ValueError as exc:
             raise ParameterError("sensor_qos", str(exc)) from None
+        n = self.wait_pose_readers
+        if len(n) not in (1, len(self.robots)) or any(k < 0 for k in n):
+            raise ParameterError("wait_pose_readers", f"need one count >= 0 for every robot or "
+                                 f"one per robot ({len(self.robots)}), got {list(n)}")
+        if not self.match_timeout >= 0:
+            raise ParameterError("match_timeout", f"must be >= 0, got {self.match_timeout!r}")
         if self.particles_every < 0 or self.particles_max < 0:
             raise ParameterError("particles_every", "particles_every and particles_max >= 0")
         self.filter_config()

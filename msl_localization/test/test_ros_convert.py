@@ -155,6 +155,14 @@ def test_node_parameters_map_to_the_core_config() -> None:
     assert pre.zero_motion == 5 and pre.alphas == (0.0, 0.0)
 
 
+def test_pose_readers_are_one_count_for_every_robot_or_one_per_robot() -> None:
+    assert LocalizationConfig().pose_readers() == {"agent_0": 0, "agent_1": 0, "mdp_agent": 0}
+    one = from_mapping(LocalizationConfig, {"robots": ["a", "b"], "wait_pose_readers": [4]})
+    assert one.pose_readers() == {"a": 4, "b": 4}
+    each = from_mapping(LocalizationConfig, {"robots": ["a", "b"], "wait_pose_readers": [4, 3]})
+    assert each.pose_readers() == {"a": 4, "b": 3}
+
+
 @pytest.mark.parametrize(
     ("values", "field"),
     [
@@ -166,6 +174,11 @@ def test_node_parameters_map_to_the_core_config() -> None:
         ({"kld_epsilon": 2.0}, "kld_epsilon"),
         ({"particles": 3}, "particles"),
         ({"n_particles": "many"}, "n_particles"),
+        ({"wait_pose_readers": [1, 2]}, "wait_pose_readers"),  # 3 robots by default
+        ({"wait_pose_readers": []}, "wait_pose_readers"),
+        ({"wait_pose_readers": [-1]}, "wait_pose_readers"),
+        ({"wait_pose_readers": 3}, "wait_pose_readers"),
+        ({"match_timeout": -1.0}, "match_timeout"),
     ],
 )
 def test_bad_node_parameters_name_the_field(values: dict, field: str) -> None:

@@ -14,6 +14,7 @@ back (last poses, the MDP agent's resume file). Only parameters a node declares
 from __future__ import annotations
 
 import argparse
+import itertools
 import shutil
 import subprocess
 import sys
@@ -121,8 +122,45 @@ class MissionPlan:
                               "-p", f"wait_deciders:={deciders}"]
                 elif p.name == "mdp_agent" and p.cmd[0] == "mdp-agent":
                     p.cmd += ["-p", f"wait_searchers:={_report_writers(searchers)}"]
+            # ... and the localization node holds its first poses until every reader of
+            # /<robot>/pose matched (the niced recorder matched late and missed them)
+            loc = next((p for p in self.procs if p.name == "localization"), None)
+            if loc is not None and "wait_pose_readers" in declared("msl_localization",
+                                                                   "localization"):
+                counts = self.pose_readers(robots)
+                loc.cmd += ["-p", "wait_pose_readers:=[" + ",".join(
+                    str(counts[r]) for r in robots) + "]"]
         if args.single_process:
             self._contain()
+
+    def pose_readers(self, robots: list[str]) -> dict[str, int]:
+        """The subscriptions of each robot's ``/<robot>/pose`` in this mission: the
+        simulator's referee (it scores the estimates), the robot's controller (a search
+        agent, the team-coupled one, a scripted driver, the MDP agent), the MDP agent's
+        peer subscriptions, the recorder (when it records the topic) and msl-mission's
+        watcher (respawn or watch: it keeps the last poses for a respawned node)."""
+        counts = dict.fromkeys(robots, 0)
+
+        def add(names: list[str]) -> None:
+            for r in names:
+                if r in counts:
+                    counts[r] += 1
+
+        for p in self.procs:
+            node, params, ns = _command_line(p.cmd)
+            if node == "msl-sim" and params.get("perfect_localization") != "true":
+                add(robots)
+            elif node in ("search-agent", "scripted-driver"):
+                own = _list(params["robots"]) if "robots" in params else [""]
+                add([r or ns for r in own])
+            elif node == "mdp-agent":
+                add([ns] + [r for r in _list(params.get("peers", "[]")) if r and r != ns])
+        if self.args.record:
+            add([r for r in robots if _recorded(self.args.record_args,
+                                                C.robot_topic(r, C.POSE))])
+        if self.respawn or self.args.watch:  # msl_sim.mission_watch.MissionWatcher
+            add(robots)
+        return counts
 
     def _contain(self) -> None:
         """Run the robot-side nodes in one ``msl-container`` process (one executor)."""
@@ -255,6 +293,37 @@ class MissionPlan:
         self.info["mdp_agent"] = {"node": "mdp-agent", "order": a.order}
         cmd = ["mdp-agent", *ros_args(params, ns=C.MDP_AGENT)]
         return ProcSpec("mdp_agent", cmd, respawn=self.respawn)
+
+
+def _command_line(cmd: list[str]) -> tuple[str, dict[str, str], str]:
+    """(entry point, ``-p`` parameters as given, namespace without '/') of a command."""
+    params, ns = {}, ""
+    for flag, arg in itertools.pairwise(cmd):
+        if flag == "-p" and ":=" in arg:
+            k, v = arg.split(":=", 1)
+            params[k] = v
+        elif flag == "-r" and arg.startswith("__ns:="):
+            ns = arg.split(":=", 1)[1].strip("/")
+    return (cmd[0] if cmd else ""), params, ns
+
+
+def _list(value: str) -> list[str]:
+    """A ``[a,b]`` parameter value as a list of names."""
+    return [x.strip().strip("'\"") for x in value.strip().strip("[]").split(",") if x.strip()]
+
+
+def _recorded(record_args: str, topic: str) -> bool:
+    """Whether ``msl-bag record`` with the extra ``record_args`` records ``topic``
+    (True when they do not parse: the recorder would then fail on its own)."""
+    from msl_sim.bag.cli import parser
+    from msl_sim.bag.topics import TopicFilter
+
+    try:
+        a = parser().parse_args(["record", *record_args.split()])
+        f = TopicFilter(tuple(a.topics), a.regex, a.exclude, a.all_topics, a.include_hidden)
+    except (SystemExit, Exception):  # argparse exits on bad input, a bad regex raises
+        return True
+    return f.matches(topic)
 
 
 def _report_writers(searchers: list[ProcSpec]) -> int:
