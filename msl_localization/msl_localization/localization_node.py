@@ -308,7 +308,7 @@ class LocalizationNode(Node):
             out.append((self.pub_tf, TFMessage(transforms=[transform_msg(
                 C.MAP_FRAME, robot.odom_frame, map_to_odom(est.pose, paired.odom), stamp)])))
         if not self._gate_open():
-            if robot.name not in self._held:
+            if not self._held:  # once: the first held update says what it waits for
                 self.get_logger().info(
                     f"{robot.name}: holding the pose of t = {t:.3f} s until the pose readers "
                     f"matched ({'; '.join(self.gate.gate.missing()) or 'opening'})")
