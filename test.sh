@@ -16,7 +16,9 @@ cores=$(nproc 2>/dev/null || echo 1)
 workers="${MSL_TEST_WORKERS:-$(( cores < 4 ? cores : 4 ))}"
 parallel=()
 if [[ "$workers" -gt 1 ]]; then
-  parallel=(-n "$workers" --dist worksteal)
+  # loadgroup: the whole-mission modules (xdist_group "missions", tests/conftest.py) run
+  # on one worker one after the other; everything else is shared as it comes
+  parallel=(-n "$workers" --dist loadgroup)
   for a in "$@"; do
     case "$a" in
       -n|-n*|--numprocesses*|no:xdist|-pno:xdist) parallel=() ;;

@@ -25,6 +25,29 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+#: Modules that run whole missions (several node processes each, CPU-bound for minutes).
+#: ``./test.sh`` (``--dist loadgroup``) runs them on one worker, one after the other: two
+#: missions at once on a 2-core machine starve each other (and the niced recorder) and
+#: take longer than in turn, while the other worker runs the rest of the suite.
+MISSION_MODULES = frozenset({
+    "test_benchmark_agreement.py", "test_determinism.py", "test_mission.py",
+    "test_mission_soak.py", "test_replay_localization.py", "test_respawn.py",
+    "test_sample_bag.py", "test_search_agent.py", "test_search_agent_input.py",
+    "test_search_agent_team.py"})
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # registered here too: with -p no:xdist (--strict-markers) the marker is still known
+    config.addinivalue_line("markers", "xdist_group(name): run on one xdist worker with "
+                                       "--dist loadgroup")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Put the whole-mission tests in one xdist group (see MISSION_MODULES)."""
+    for item in items:
+        if item.path.name in MISSION_MODULES and item.path.parent == Path(__file__).parent:
+            item.add_marker(pytest.mark.xdist_group("missions"))
+
 
 @pytest.fixture
 def ros_domain() -> Iterator[int]:
