@@ -357,7 +357,8 @@ class MdpAgentCore:
         out.events.append((
             "info", "plan",
             f"planned to ({target.x:.2f}, {target.y:.2f}) from {target.label}{where}: "
-            f"{res.result.sweeps} sweeps, {res.result.total_time_s * 1e3:.1f} ms"
+            + ("the cached solution" if res.cached else
+               f"{res.result.sweeps} sweeps, {res.result.total_time_s * 1e3:.1f} ms")
             + (f", {len(res.blocked)} cell(s) blocked" if res.blocked else "")))
         return res
 

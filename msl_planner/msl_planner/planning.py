@@ -57,6 +57,8 @@ class Plan:
         mdp, result: the grid MDP (blocked cells as obstacles) and its solution.
         map_version: the core's map version the plan belongs to.
         blocked: (row, col) cells planned as obstacles.
+        cached: the MDP and its solution came from the planner's cache (the same
+            question was solved before on the same map), not a new value iteration.
     """
 
     grid: GridMap
@@ -67,6 +69,7 @@ class Plan:
     result: ViResult
     map_version: int
     blocked: frozenset[tuple[int, int]] = frozenset()
+    cached: bool = False
     _q: np.ndarray | None = None
 
     @property
@@ -147,6 +150,9 @@ class GridPlanner:
         connectivity, p_intended, living_cost, tol, max_sweeps: as in ``AgentConfig``.
     """
 
+    #: Solved MDPs kept for re-use (most recently used last).
+    CACHE_SIZE = 8
+
     def __init__(self, connectivity: int = 8, p_intended: float = 0.8,
                  living_cost: float = 1.0, tol: float = 1e-6, max_sweeps: int = 100000) -> None:
         self.connectivity = connectivity
@@ -154,6 +160,12 @@ class GridPlanner:
         self.living_cost = living_cost
         self.tol = tol
         self.max_sweeps = max_sweeps
+        # (id(grid), map_version, goal cell, blocked) -> (grid, mdp, result): the MDP and
+        # its solution depend on nothing else, so a repeated question (the idle agent
+        # drifting out of its home radius and back, a re-plan of the same target) is
+        # answered with the same arrays instead of a new value iteration
+        self._solved: dict[tuple, tuple[GridMap, GridMDP, ViResult]] = {}
+        self.solves = 0  # value iterations run (the cache's misses)
 
     def plan(self, grid: GridMap, target: Target, map_version: int,
              goal_xy: tuple[float, float] | None = None,
@@ -168,6 +180,21 @@ class GridPlanner:
         assert cell is not None
         goal = (cell[1], cell[0])  # (row, col): the MDP indexes the grid array
         blocked = frozenset(b for b in blocked if b != goal)
+        n = self.solves
+        mdp, res = self._solve(grid, map_version, goal, blocked)
+        return Plan(grid, target, (float(gx), float(gy)), goal, mdp, res, map_version, blocked,
+                    cached=self.solves == n)
+
+    def _solve(self, grid: GridMap, map_version: int, goal: tuple[int, int],
+               blocked: frozenset[tuple[int, int]]) -> tuple[GridMDP, ViResult]:
+        """The grid MDP to ``goal`` (row, col) with ``blocked`` cells as obstacles and its
+        value-iteration solution, from the cache when the same question was solved on the
+        same map (same object and version); the arrays are shared, never modified."""
+        key = (id(grid), map_version, goal, blocked)
+        hit = self._solved.pop(key, None)
+        if hit is not None and hit[0] is grid:
+            self._solved[key] = hit
+            return hit[1], hit[2]
         occ = grid.grid
         if blocked:
             occ = occ.copy()
@@ -177,7 +204,11 @@ class GridPlanner:
                        p_intended=self.p_intended,
                        living_cost=self.living_cost * grid.resolution)
         res = value_iteration(mdp, tol=self.tol, max_sweeps=self.max_sweeps)
-        return Plan(grid, target, (float(gx), float(gy)), goal, mdp, res, map_version, blocked)
+        self.solves += 1
+        self._solved[key] = (grid, mdp, res)
+        while len(self._solved) > self.CACHE_SIZE:
+            self._solved.pop(next(iter(self._solved)))
+        return mdp, res
 
 
 class PathLengths:
