@@ -42,6 +42,7 @@ def pytest_configure(config: pytest.Config) -> None:
                                        "--dist loadgroup")
 
 
+@pytest.hookimpl(tryfirst=True)  # before xdist's, which turns the group into the node id
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Put the whole-mission tests in one xdist group (see MISSION_MODULES)."""
     for item in items:
