@@ -105,6 +105,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from msl_localization import kernels as _kernels
+from msl_localization import streams as _streams
 from msl_localization.errors import FilterConfigError
 from msl_localization.models import (
     TWO_PI,
@@ -123,7 +124,7 @@ from msl_localization.models import (
     sample_motion,
     wrap_angle,
 )
-from msl_localization.resampling import CUMSUM_RESAMPLERS, RESAMPLERS
+from msl_localization.resampling import CUMSUM_RESAMPLERS, RESAMPLERS, multinomial_key
 
 FloatArray = NDArray[np.float64]
 
@@ -314,6 +315,9 @@ class Estimate:
 
 
 _ONES: dict[tuple[int, type], NDArray] = {}
+# KLD arguments of kernels.correct for the other variants (unused there)
+_NO_KLD = (np.zeros(3), np.zeros(3), np.zeros(3, dtype=np.int64), np.zeros(1, dtype=np.int64),
+           np.zeros(1, dtype=np.int64))
 
 
 _WARM = [False]
@@ -635,6 +639,13 @@ class ParticleFilter:
         self._bin_yaw = math.radians(config.kld_bin_yaw_deg)
         self._alphas = config.alphas
         self._is_kld = config.variant == "kld"
+        # The roulette wheel's variates are streams of keys drawn from ``rng`` at the
+        # start of each correction (every path, so the numpy path draws the same):
+        # one key, two for the extra passes or KLD's permutation.
+        self._keyed = config.resampler == "multinomial"
+        self._two_keys = self._passes > 1 or self._is_kld
+        self._fused = _kernels.ENABLED and self._keyed  # one kernel call per correction
+        self._kld_kargs: tuple = ()
         self.particles: FloatArray = np.empty((0, 3))
         self.last_estimate: Estimate | None = None
         self.n_updates = 0
@@ -806,15 +817,8 @@ class ParticleFilter:
         pr = self._prepared(reading)
         g = pr.geometry
         if g.linear and _kernels.ENABLED:  # likelihood × free cell and cumsum, fused
-            if g is not self._kargs_for:
-                ref = g.ref32
-                rx, ry = (np.float32(0.0), np.float32(0.0)) if ref is None else ref[:, 0]
-                self._kargs = (
-                    g.b32[0, :, 0], g.b32[1, :, 0], g.nhiv32[:, 0], ref is not None, rx, ry,
-                    *self._free_args, g.gain32[:, 0], g.floor32,
-                )
-                self._kargs_for = g
-            bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = self._kargs
+            bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = \
+                self._kernel_args(g)
             w, c = _kernels.weights_fused(
                 _kernels.rows(particles), bx, by, pr.z32[:, 0], nhiv, has_ref, rx, ry,
                 tab, sc, ox, oy, hx, hy, st, gain, fl,
@@ -822,6 +826,18 @@ class ParticleFilter:
             return w, 0.0, c
         w, scale = self._weights(particles, reading)
         return w, scale, w.cumsum(dtype=np.float64)
+
+    def _kernel_args(self, g: Any) -> tuple:
+        """The weight kernels' constants of a reading geometry (kept for the last one)."""
+        if g is not self._kargs_for:
+            ref = g.ref32
+            rx, ry = (np.float32(0.0), np.float32(0.0)) if ref is None else ref[:, 0]
+            self._kargs = (
+                g.b32[0, :, 0], g.b32[1, :, 0], g.nhiv32[:, 0], ref is not None, rx, ry,
+                *self._free_args, g.gain32[:, 0], g.floor32,
+            )
+            self._kargs_for = g
+        return self._kargs
 
     def _add_noise(
         self, var_xy: float, var_yaw: float, extra: tuple[float, float, float] | None = None
@@ -865,6 +881,14 @@ class ParticleFilter:
             )
             self._rough_sigma = None
         p = self.particles
+        keys = None
+        if self._keyed:  # the resampling's keys first, in every path
+            k1 = _streams.draw_key(rng)
+            keys = (k1, _streams.draw_key(rng) if self._two_keys else k1)
+            if self._fused and not self._yaw_unobserved:
+                est = self._correct_fused(p, reading, keys)
+                if est is not None:
+                    return est
         w, scale, c = self._weights_cumsum(p, reading)
         if not float(c[-1]) > 0.0:
             # Every particle in an obstacle or off the map: start over.
@@ -884,17 +908,77 @@ class ParticleFilter:
         else:
             passes = self._passes
             if self._is_kld:
-                sel = self._kld_indices(p, c)
+                sel = self._kld_indices(p, c, keys)
+            elif keys is not None:
+                sel = multinomial_key(c, keys[0], n)
             else:
                 sel = self._draw(c, rng, n)
             if passes > 1:
-                sel = self._more_passes(w, sel, passes - 1)
+                sel = self._more_passes(w, sel, passes - 1, None if keys is None else keys[1])
             p = take_rows(p, sel)
         self._uniform_prior = False
         if self._yaw_unobserved:
             p[:, 2] = rng.uniform(-np.pi, np.pi, p.shape[0])
         work = self._work_for(p.shape[0])
         est, spread, _ = _summary(p, None, work[3:5])
+        return self._finish(p, est, spread, work)
+
+    def _correct_fused(
+        self, p: FloatArray, reading: BeaconReading, keys: tuple[np.uint64, np.uint64]
+    ) -> Estimate | None:
+        """:meth:`_correct`'s common case in one kernel call (:func:`kernels.correct`).
+
+        The same draws and results as the unfused path; ``None`` (nothing
+        changed but the KLD table's first hits) when that path must run: a
+        log-domain reading, every weight zero, the tempered variant's ESS
+        below its threshold, or a map too large for KLD's table.
+        """
+        cfg = self.config
+        g = self._prepared(reading).geometry
+        if not g.linear:
+            return None
+        kld = self._is_kld
+        if kld:
+            if self._kld_need is None:
+                self._kld_init()
+            if self._kld_table is None:
+                return None
+            ks, ko, kc, kt, kmax = self._kld_kargs
+            kt0 = self._kld_offset_t - cfg.n_particles
+        else:
+            ks, ko, kc, kt, kmax = _NO_KLD
+            kt0 = 0
+        ess_min = cfg.ess_threshold if self._tempered else 0.0
+        bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = \
+            self._kernel_args(g)
+        total, ess, out, stats, cs = _kernels.correct(
+            _kernels.rows(p), bx, by, self._prep.z32[:, 0], nhiv, has_ref, rx, ry,
+            tab, sc, ox, oy, hx, hy, st, gain, fl, keys[0], keys[1], self._passes - 1, ess_min,
+            kld, ks, ko, kc, kt, kt0, kmax,
+        )
+        if not (total > 0.0 and ess >= ess_min):
+            return None
+        if kld:
+            self._kld_offset_t = kt0
+        if self._alphas[0] > 0:
+            self._track_average(total / p.shape[0], 0.0, reading)
+        self.last_stages = 1
+        self._uniform_prior = False
+        q = out.T
+        work = self._work_for(q.shape[0])
+        work[3:5] = cs
+        return self._finish(q, Estimate(stats[0], stats[1:4]), stats[4], work)
+
+    def _finish(
+        self, p: FloatArray, est: Estimate, spread: FloatArray, work: NDArray[np.float32] | None
+    ) -> Estimate:
+        """The end of a correction: mode estimate, injection, roughening; keeps the set ``p``.
+
+        ``work`` rows 3–4 hold the cos/sin of ``p``'s yaws.
+        """
+        cfg = self.config
+        rng = self.rng
+        slow = self._alphas[0]
         if self._tempered:
             est = self._mode_estimate(p, est, spread)
         if slow > 0 and self.w_slow > 0:
@@ -927,12 +1011,14 @@ class ParticleFilter:
             w = self._work[n] = motion_work(n)
         return w
 
-    def _more_passes(self, w: NDArray, sel: NDArray[np.int64], k: int) -> NDArray[np.int64]:
+    def _more_passes(
+        self, w: NDArray, sel: NDArray[np.int64], k: int, key: np.uint64 | None = None
+    ) -> NDArray[np.int64]:
         """``k`` further roulette passes: re-weigh the resampled set by the same reading.
 
         ``sel`` indexes the set that ``w`` weighs; returns the composed indices.
-        For the roulette wheel the passes' exponential spacings come from one
-        draw (the same numbers, in the same order, as one draw per pass).
+        For the roulette wheel the passes' exponential spacings are the
+        stream of one key (:mod:`msl_localization.streams`), pass by pass.
         """
         rng = self.rng
         n = sel.size
@@ -940,12 +1026,12 @@ class ParticleFilter:
             for _ in range(k):
                 sel = sel[self._draw(w[sel].cumsum(dtype=np.float64), rng, n)]
             return sel
+        if key is None:  # all passes' exponentials: the stream of one key
+            key = _streams.draw_key(rng)
         if _kernels.ENABLED:  # the same draws and indices, one fused call
-            return _kernels.more_passes(
-                np.ascontiguousarray(w), sel, rng.standard_exponential((k, n + 1))
-            )
+            return _kernels.more_passes_rng(np.ascontiguousarray(w), sel, key, k)
         w64 = w.astype(np.float64)
-        spacings = rng.standard_exponential((k, n + 1)).cumsum(axis=1)
+        spacings = _streams.exponentials(key, k * (n + 1)).reshape(k, n + 1).cumsum(axis=1)
         for s in spacings:
             c = w64.take(sel).cumsum()
             pos = s[:-1] * (c[-1] / s[-1])  # sorted uniforms times the total
@@ -1117,21 +1203,28 @@ class ParticleFilter:
             return est
         return Estimate(est.pose, cov, est.cov)
 
-    def _kld_indices(self, p: FloatArray, c: FloatArray) -> NDArray[np.int64]:
+    def _kld_indices(
+        self, p: FloatArray, c: FloatArray, keys: tuple[np.uint64, np.uint64] | None = None
+    ) -> NDArray[np.int64]:
         """KLD-sampling: iid draws until the Fox bound for the occupied bins is met.
 
         The ``n_particles`` iid draws are made as sorted draws (fast search)
         in a uniformly random order (a random permutation gives each draw its
-        time), which is an iid sequence; the number of occupied bins after
+        time), which is an iid sequence; the exponentials and the permutation
+        are the streams of ``keys`` (drawn here if not given;
+        :mod:`msl_localization.streams`). The number of occupied bins after
         each prefix comes from the first time each bin is hit.
         """
         nmax = self.config.n_particles
         rng = self.rng
+        if keys is None:
+            k1 = _streams.draw_key(rng)
+            keys = (k1, _streams.draw_key(rng))
         if _kernels.ENABLED:
             if self._kld_need is None:
                 self._kld_init()
-            idx = _kernels.sorted_search(c, rng.standard_exponential(nmax + 1))
-            order = rng.permutation(nmax)  # draw order[i] is made at time i
+            idx = _kernels.sorted_search_rng(c, keys[0], nmax)
+            order = _kernels.permutation(keys[1], nmax)  # draw order[i] is made at time i
             if self._kld_table is not None:
                 self._kld_offset_t -= nmax  # as below: below every older table entry
                 stop = _kernels.kld_stop(
@@ -1140,12 +1233,12 @@ class ParticleFilter:
                 )
                 return idx.take(order[:stop])
             return self._kld_sorted(self._kld_keys(take_rows(p, idx))[order], idx, order)
-        s = np.cumsum(rng.standard_exponential(nmax + 1))
+        s = np.cumsum(_streams.exponentials(keys[0], nmax + 1))
         pos = s[:-1]
         pos *= c[-1] / s[-1]
         idx = np.searchsorted(c, pos, side="right")
         np.minimum(idx, c.size - 1, out=idx)
-        order = rng.permutation(nmax)  # draw order[i] is made at time i
+        order = _streams.permutation(keys[1], nmax)  # draw order[i] is made at time i
         keys = self._kld_keys(take_rows(p, idx))[order]  # bins in time order
         table = self._kld_table
         if table is not None:
@@ -1213,3 +1306,6 @@ class ParticleFilter:
             [[-m.origin[0] / b], [-m.origin[1] / b], [math.pi / self._bin_yaw]]
         )
         self._kld_coef = np.array([ny * nt, nt, 1], dtype=np.int64)
+        if self._kld_table is not None:
+            self._kld_kargs = (self._kld_scale[:, 0].copy(), self._kld_offset[:, 0].copy(),
+                               self._kld_coef, self._kld_table, self._kld_kmax)

@@ -54,6 +54,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from msl_localization import streams as _st
+
 F64_1D = NDArray[np.float64]  # shapes in the docstrings
 F64_2D = NDArray[np.float64]
 F32_1D = NDArray[np.float32]
@@ -80,6 +82,12 @@ ENABLED: bool = _nb is not None
 
 _TWO_PI = 2.0 * np.pi
 _HALF_PI32 = np.float32(np.pi / 2)
+# the random stream's constants (msl_localization.streams)
+_GAMMA, _MIX1, _MIX2, _U24, _MASK24 = (_st.GAMMA, _st.MIX1, _st.MIX2, _st.U24, _st.MASK24)
+_SQRTHF, _LQ1, _LQ2 = _st.SQRTHF, _st.LOG_Q1, _st.LOG_Q2
+_LP0, _LP1, _LP2, _LP3, _LP4, _LP5, _LP6, _LP7, _LP8 = _st.LOG_P
+_TWO_PI32, _PI32 = _st.TWO_PI32, _st.PI32
+_U53 = 2.0**-53
 
 
 def rows(p: F64_2D) -> F64_2D:
@@ -388,6 +396,97 @@ if ENABLED:
         spread[2] = hi2 - lo2
         return mean, cov, spread
 
+    # -------------------------------------------------------- random stream
+    # msl_localization.streams is the numpy reference of these (bit-identical).
+
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy", inline="always")
+    def _word(key: np.uint64, j: int) -> np.uint64:
+        """Word ``j`` of the SplitMix64 stream from ``key``."""
+        z = key + np.uint64(j + 1) * _GAMMA
+        z = (z ^ (z >> np.uint64(30))) * _MIX1
+        z = (z ^ (z >> np.uint64(27))) * _MIX2
+        return z ^ (z >> np.uint64(31))
+
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy", inline="always")
+    def _log32(v: np.float32) -> np.float32:
+        """``log v`` in float32 for normal ``v > 0`` (Cephes ``logf``; selects, no libm)."""
+        f32 = np.float32
+        b = np.float32(v).view(np.int32)
+        e = f32((b >> np.int32(23)) - np.int32(126))
+        m = np.int32((b & np.int32(0x7FFFFF)) | np.int32(0x3F000000)).view(np.float32)
+        small = m < _SQRTHF
+        e = e - f32(1.0) if small else e
+        m = m + m - f32(1.0) if small else m - f32(1.0)
+        z = m * m
+        y = ((((((((_LP0 * m + _LP1) * m + _LP2) * m + _LP3) * m + _LP4) * m + _LP5) * m
+               + _LP6) * m + _LP7) * m + _LP8) * m * z
+        y = y + _LQ1 * e
+        y = y + f32(-0.5) * z
+        return m + y + _LQ2 * e
+
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy")
+    def _halves(key: np.uint64, a: F32_1D, b: F32_1D) -> None:
+        """``a``, ``b`` ``(h,)`` = the uniforms of words ``0..h-1`` (high / low 24 bits).
+
+        (Separate arrays and one store per array and loop throughout: numba
+        cannot prove that two offsets into one array do not alias, and then
+        does not vectorise.)
+        """
+        for j in range(a.shape[0]):
+            w = _word(key, j)
+            a[j] = np.float32(np.int32(w >> np.uint64(40)) + np.int32(1)) * _U24
+            b[j] = np.float32(np.int32((w >> np.uint64(8)) & _MASK24) + np.int32(1)) * _U24
+
+    @_sig("void(uint64, float64[::1])")
+    def exponentials_into(key: np.uint64, out: F64_1D) -> None:
+        """``out`` ``(n,)`` = the stream's first ``n`` standard exponentials."""
+        n = out.shape[0]
+        h = (n + 1) // 2
+        a = np.empty(h, dtype=np.float32)
+        b = np.empty(h, dtype=np.float32)
+        _halves(key, a, b)
+        for j in range(h):
+            a[j] = -_log32(a[j])
+        for j in range(h):
+            b[j] = -_log32(b[j])
+        for j in range(h):
+            out[j] = np.float64(a[j])
+        for j in range(n - h):
+            out[h + j] = np.float64(b[j])
+
+    @_sig("void(uint64, float32[::1])")
+    def normals_into(key: np.uint64, out: F32_1D) -> None:
+        """``out`` ``(n,)`` = the stream's first ``n`` standard normals (Box–Muller)."""
+        n = out.shape[0]
+        h = (n + 1) // 2
+        a = np.empty(h, dtype=np.float32)
+        b = np.empty(h, dtype=np.float32)
+        c = np.empty(h, dtype=np.float32)
+        s = np.empty(h, dtype=np.float32)
+        _halves(key, a, b)
+        for j in range(h):
+            a[j] = np.sqrt(np.float32(-2.0) * _log32(a[j]))
+        for j in range(h):
+            t = b[j] * _TWO_PI32 - _PI32
+            c[j] = _cos32(t)
+            s[j] = _cos32(t - _HALF_PI32)
+        for j in range(h):
+            out[j] = a[j] * c[j]
+        for j in range(n - h):
+            out[h + j] = a[j] * s[j]
+
+    @_sig("int64[::1](uint64, int64)")
+    def permutation(key: np.uint64, n: int) -> I64_1D:
+        """The stream's permutation of ``range(n)`` (Fisher–Yates as the reference)."""
+        p = np.arange(n)
+        for i in range(n - 1, 0, -1):
+            f = np.float64(_word(key, i) >> np.uint64(11)) * _U53
+            j = min(np.int64(f * np.float64(i + 1)), i)
+            t = p[i]
+            p[i] = p[j]
+            p[j] = t
+        return p
+
     # ----------------------------------------------------------- resampling
 
     @_sig("float64[:, ::1](float64[:, ::1], int64[::1])")
@@ -480,6 +579,42 @@ if ENABLED:
     composed indices ``(n,)``.
     """
 
+    # ------------------------------------------- the same, drawing from a key
+
+    @_sig(
+        "float64[:, ::1](float64[:, ::1], float32[:, ::1], uint64, float64, float64, float64, "
+        "float64, float64, float64, float32[:, ::1])"
+    )
+    def motion_rng(q: F64_2D, cs: F32_2D, key: np.uint64, sx: float, sy: float, st: float,
+                   d0: float, d1: float, d2: float, z: F32_2D) -> F64_2D:
+        """:func:`motion` with the normals ``z`` ``(3, N)`` (written) from the stream of ``key``.
+
+        ``z`` row-major = the stream's first ``3N`` normals (:func:`normals_into`).
+        """
+        normals_into(key, z.reshape(z.size))
+        return motion(q, z, cs, sx, sy, st, d0, d1, d2)
+
+    @_sig("int64[::1](float64[::1], uint64, int64)")
+    def sorted_search_rng(c: F64_1D, key: np.uint64, n: int) -> I64_1D:
+        """:func:`sorted_search` of the stream's first ``n + 1`` exponentials."""
+        e = np.empty(n + 1)
+        exponentials_into(key, e)
+        return sorted_search(c, e)
+
+    def _more_passes_rng(w: NDArray, sel: I64_1D, key: np.uint64, k: int) -> I64_1D:
+        m = sel.shape[0] + 1
+        e = np.empty(k * m)
+        exponentials_into(key, e)
+        return more_passes(w, sel, e.reshape((k, m)))
+
+    more_passes_rng = _nb.njit(
+        ["int64[::1](float32[::1], int64[::1], uint64, int64)",
+         "int64[::1](float64[::1], int64[::1], uint64, int64)"],
+        cache=_CACHE, nogil=True, error_model="numpy",
+    )(_more_passes_rng)
+    more_passes_rng.__doc__ = """:func:`more_passes` with ``e`` ``(k, n + 1)`` = the stream's first
+    ``k·(n + 1)`` exponentials of ``key`` (row-major)."""
+
     # ------------------------------------------------------------------ KLD
 
     @_sig(
@@ -513,6 +648,73 @@ if ENABLED:
                 return i + 1
         return nmax
 
+    # ------------------------------------------------- one fused correction
+
+    @_sig(
+        "Tuple((float64, float64, float64[:, ::1], float64[:, ::1], float32[:, ::1]))("
+        "float64[:, ::1], float32[::1], float32[::1], float32[::1], float32[::1], boolean, "
+        "float32, float32, float32[::1], float32, float32, float32, float32, float32, int64, "
+        "float32[::1], float32, uint64, uint64, int64, float64, boolean, float64[::1], "
+        "float64[::1], int64[::1], int64[::1], int64, int64[::1])"
+    )
+    def correct(q: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D, has_ref: bool,
+                rx: np.float32, ry: np.float32, table: F32_1D, scale: np.float32,
+                ox: np.float32, oy: np.float32, hx: np.float32, hy: np.float32, stride: int,
+                gain: F32_1D, floor: np.float32, key1: np.uint64, key2: np.uint64,
+                k_more: int, ess_min: float, kld: bool, kscale: F64_1D, koffset: F64_1D,
+                kcoef: I64_1D, ktable: I64_1D, kt0: int,
+                kmax: I64_1D) -> tuple[float, float, F64_2D, F64_2D, F32_2D]:
+        """One correction of particle rows ``q`` ``(3, N)``: weigh, resample, summarise.
+
+        :func:`weights_fused` (arguments as there); if the total weight is
+        ``> 0`` and the ESS fraction ``(Σw)²/(N·Σw²)`` is ``>= ess_min``: the
+        roulette wheel from the exponentials of ``key1``
+        (:func:`sorted_search_rng`), then either ``k_more`` further passes
+        from ``key2`` (:func:`more_passes_rng`) or, if ``kld``, KLD-sampling
+        with the permutation of ``key2`` (:func:`permutation`,
+        :func:`kld_stop` with ``kscale … kmax`` and ``kt0`` the table time
+        offset), then :func:`gather` and :func:`summary`.
+
+        Returns ``(total, ess, rows (3, n), stats (5, 3), cs (2, n))``:
+        ``stats`` = mean, covariance (3 rows), spread of the new set, ``cs``
+        its cos/sin rows. Without resampling (total not ``> 0`` or ESS below
+        ``ess_min``) ``rows`` is ``q`` and ``stats``, ``cs`` are empty.
+        """
+        n = q.shape[1]
+        w, c = weights_fused(q, bx, by, z, nhiv, has_ref, rx, ry, table, scale, ox, oy, hx, hy,
+                             stride, gain, floor)
+        total = c[n - 1]
+        ss = 0.0
+        for i in range(n):
+            wi = np.float64(w[i])
+            ss += wi * wi
+        ess = total * total / (n * ss) if ss > 0.0 else 0.0
+        if not (total > 0.0 and ess >= ess_min):
+            return total, ess, q, np.empty((0, 3)), np.empty((2, 0), dtype=np.float32)
+        if kld:
+            idx = sorted_search_rng(c, key1, kmax.shape[0])
+            order = permutation(key2, kmax.shape[0])
+            stop = kld_stop(q, idx, order, kscale, koffset, kcoef, ktable, kt0, kmax)
+            sel = np.empty(stop, dtype=np.int64)
+            for i in range(stop):
+                sel[i] = idx[order[i]]
+        else:
+            sel = sorted_search_rng(c, key1, n)
+            if k_more > 0:
+                sel = more_passes_rng(w, sel, key2, k_more)
+        out = gather(q, sel)
+        m = sel.shape[0]
+        cs = np.empty((2, m), dtype=np.float32)
+        mean, cov, spread = summary(out, cs)
+        stats = np.empty((5, 3))
+        for j in range(3):
+            stats[0, j] = mean[j]
+            stats[1, j] = cov[0, j]
+            stats[2, j] = cov[1, j]
+            stats[3, j] = cov[2, j]
+            stats[4, j] = spread[j]
+        return total, ess, out, stats, cs
+
     def warmup() -> None:
         """Run every kernel once on a tiny input (loads the cache; no-op cost after)."""
         q = np.zeros((3, 1))
@@ -534,11 +736,22 @@ if ENABLED:
         more_passes(one, sel, np.ones((1, 2)))
         more_passes(c, sel, np.ones((1, 2)))
         kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
+        key = np.uint64(1)
+        motion_rng(q, cs, key, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32)
+        sorted_search_rng(c, key, 1)
+        more_passes_rng(one, sel, key, 1)
+        more_passes_rng(c, sel, key, 1)
+        permutation(key, 2)
+        ki = np.zeros(1, dtype=np.int64)
+        correct(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, one, f1, key,
+                key, 0, 0.0, False, c.repeat(3), c.repeat(3), sel.repeat(3), ki, 0, ki)
 
 else:
     motion = weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
     cos_sin = summary = None  # type: ignore[assignment]
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
+    exponentials_into = normals_into = permutation = None  # type: ignore[assignment]
+    motion_rng = sorted_search_rng = more_passes_rng = correct = None  # type: ignore[assignment]
 
     def warmup() -> None:
         """No kernels (numpy path): nothing to warm up."""

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from msl_localization import kernels as _kernels
+from msl_localization import streams as _streams
 from msl_localization.errors import FilterConfigError, MeasurementError
 from msl_runtime.geometry import wrap_angle as wrap_angle  # re-exported
 from msl_runtime.grid import GridMap as GridMap  # re-exported: the filters' map type
@@ -167,7 +168,9 @@ def sample_motion(
       extra random draws).
 
     Independent Gaussians on one axis add in variance, so one draw per axis
-    and particle suffices (:func:`motion_variance`). The noise and the
+    and particle suffices (:func:`motion_variance`). The ``3N`` standard
+    normals (rows x, y, yaw) are the stream of one key drawn from ``rng``
+    (:mod:`msl_localization.streams`). The noise and the
     rotated increment come from one float32 matrix product,
     ``[σ_x z_x, σ_y z_y, σ_θ z_θ] + R(θ)·(dx, dy) + (0, 0, dyaw) =
     A @ [z_x; z_y; z_θ; cos θ; sin θ; 1]`` (~1e-7 relative, far below the
@@ -189,12 +192,14 @@ def sample_motion(
             cos_sin = cos_sin_rows(q[2])
     if cos_sin is not None:
         work[3:5] = cos_sin
-    rng.standard_normal(out=work[:3], dtype=np.float32)
-    if _kernels.ENABLED:  # the same sum in one pass (float64 instead of the float32 product)
-        return _kernels.motion(
-            _kernels.rows(particles), work[:3], work[3:5], math.sqrt(var_xy + ex[0] ** 2),
+    key = _streams.draw_key(rng)  # the 3N normals: the stream of one key
+    if _kernels.ENABLED:  # the same normals and sum in one call (float64 sum, not float32)
+        return _kernels.motion_rng(
+            _kernels.rows(particles), work[3:5], key, math.sqrt(var_xy + ex[0] ** 2),
             math.sqrt(var_xy + ex[1] ** 2), math.sqrt(var_yaw + ex[2] ** 2), d0, d1, d2,
+            work[:3],
         ).T
+    work[:3] = _streams.normals32(key, 3 * n).reshape(3, n)
     a = np.array(
         [
             [math.sqrt(var_xy + ex[0] ** 2), 0.0, 0.0, d0, -d1, 0.0],

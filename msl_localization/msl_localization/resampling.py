@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from msl_localization import kernels as _kernels
+from msl_localization import streams as _streams
 
 IntArray = NDArray[np.int64]
 Resampler = Callable[[ArrayLike, np.random.Generator, "int | None"], IntArray]
@@ -73,9 +74,15 @@ def sorted_uniforms(rng: np.random.Generator, n: int) -> NDArray[np.float64]:
 
 def multinomial_cumsum(c: NDArray[np.float64], rng: np.random.Generator, n: int) -> IntArray:
     """:func:`multinomial` from the cumulative sum ``c`` ``(N,)`` of the weights."""
+    return multinomial_key(c, _streams.draw_key(rng), n)
+
+
+def multinomial_key(c: NDArray[np.float64], key: np.uint64, n: int) -> IntArray:
+    """:func:`multinomial_cumsum` with the ``n + 1`` exponentials from the stream of ``key``
+    (:mod:`msl_localization.streams`; the key drawn from the Generator beforehand)."""
     if _kernels.ENABLED:  # same draws, same indices: merge walk instead of searchsorted
-        return _kernels.sorted_search(np.ascontiguousarray(c), rng.standard_exponential(n + 1))
-    s = rng.standard_exponential(n + 1).cumsum()
+        return _kernels.sorted_search_rng(np.ascontiguousarray(c), key, n)
+    s = _streams.exponentials(key, n + 1).cumsum()
     pos = s[:-1]
     pos *= c[-1] / s[-1]  # sorted U(0, 1) order statistics times the total
     idx = c.searchsorted(pos, side="right")

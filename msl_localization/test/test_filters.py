@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from msl_localization import streams
 from msl_localization.errors import FilterConfigError
 from msl_localization.filters import (
     VARIANTS,
@@ -534,9 +535,9 @@ def test_kld_sampling_stops_where_the_sequential_fox_rule_stops() -> None:
         twin = copy.deepcopy(pf.rng)
         got = pf._kld_indices(p, c)
         # the same draws, replayed one by one with a set of bins (Fox 2003)
-        s = np.cumsum(twin.standard_exponential(801))
+        s = np.cumsum(streams.exponentials(streams.draw_key(twin), 801))
         idx = np.minimum(np.searchsorted(c, s[:-1] * (c[-1] / s[-1]), side="right"), 799)
-        order = twin.permutation(800)
+        order = streams.permutation(streams.draw_key(twin), 800)
         bins: set[tuple[int, int, int]] = set()
         stop = 800
         for n, j in enumerate(order, start=1):

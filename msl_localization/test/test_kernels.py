@@ -304,3 +304,35 @@ def test_missing_numba_falls_back_to_numpy_with_one_warning() -> None:
     r = _probe({"MSL_PF_KERNELS": ""}, code)
     assert r.stdout.strip() == "False"
     assert r.stderr.count("numba unavailable") == 1
+
+
+@pytest.mark.parametrize("variant", ["standard", "double", "triple", "preprocessed_triple", "kld",
+                                     "tempered_augmented"])
+def test_fused_correction_equals_the_kernel_by_kernel_path(variant: str) -> None:
+    """``kernels.correct`` (one call per correction) against the same kernels called one by
+    one: the same draws, so bit-identical particles, estimates and KLD table state."""
+    m = room()
+    rng = np.random.default_rng(6)
+    readings = [make_reading("range", rng) for _ in range(20)]
+    cfg = FilterConfig(variant=variant, n_particles=400)
+
+    def run(fused: bool) -> tuple[list, ParticleFilter]:
+        pf = ParticleFilter(m, cfg, np.random.default_rng(9))
+        pf._fused = fused
+        out = []
+        for k, r in enumerate(readings):
+            pf.predict(np.array([0.05 * (k > 2), 0.0, 0.01]), 0.1)
+            est = pf.update(r)
+            out.append((pf.particles.copy(), est.pose.copy(), est.cov.copy()))
+        return out, pf
+
+    got, a = run(True)
+    ref, b = run(False)
+    for (pg, eg, cg), (pr, er, cr) in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(pg, pr)
+        np.testing.assert_array_equal(eg, er)
+        np.testing.assert_array_equal(cg, cr)
+    assert a.n_injected == b.n_injected and a.n_tempered == b.n_tempered
+    if variant == "kld":
+        assert a._kld_offset_t == b._kld_offset_t
+        np.testing.assert_array_equal(a._kld_table, b._kld_table)
