@@ -951,22 +951,31 @@ class ParticleFilter:
         ess_min = cfg.ess_threshold if self._tempered else 0.0
         bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = \
             self._kernel_args(g)
-        total, ess, out, stats, cs = _kernels.correct(
+        n = p.shape[0]
+        nmax = cfg.n_particles if kld else n
+        out = np.empty(3 * nmax)
+        # the new set's cos/sin rows straight into its motion work array (same size)
+        cs = self._kld_cs if kld else self._work_for(n)[3:5].reshape(2 * n)
+        stats = np.empty((5, 3))
+        total, ess, m = _kernels.correct(
             _kernels.rows(p), bx, by, self._prep.z32[:, 0], nhiv, has_ref, rx, ry,
             tab, sc, ox, oy, hx, hy, st, gain, fl, keys[0], keys[1], self._passes - 1, ess_min,
-            kld, ks, ko, kc, kt, kt0, kmax,
+            kld, ks, ko, kc, kt, kt0, kmax, out, cs, stats,
         )
-        if not (total > 0.0 and ess >= ess_min):
+        if m == 0:
             return None
         if kld:
             self._kld_offset_t = kt0
+            work = self._work_for(m)
+            work[3:5] = cs[: 2 * m].reshape(2, m)
+            q = out[: 3 * m].reshape(3, m).T
+        else:
+            work = self._work_for(n)
+            q = out.reshape(3, n).T
         if self._alphas[0] > 0:
-            self._track_average(total / p.shape[0], 0.0, reading)
+            self._track_average(total / n, 0.0, reading)
         self.last_stages = 1
         self._uniform_prior = False
-        q = out.T
-        work = self._work_for(q.shape[0])
-        work[3:5] = cs
         return self._finish(q, Estimate(stats[0], stats[1:4]), stats[4], work)
 
     def _finish(
@@ -1309,3 +1318,4 @@ class ParticleFilter:
         if self._kld_table is not None:
             self._kld_kargs = (self._kld_scale[:, 0].copy(), self._kld_offset[:, 0].copy(),
                                self._kld_coef, self._kld_table, self._kld_kmax)
+            self._kld_cs = np.empty(2 * nmax, dtype=np.float32)  # kernels.correct's scratch

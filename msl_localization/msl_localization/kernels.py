@@ -594,6 +594,29 @@ if ENABLED:
         normals_into(key, z.reshape(z.size))
         return motion(q, z, cs, sx, sy, st, d0, d1, d2)
 
+    @_sig(
+        "void(float64[:, ::1], float32[:, ::1], uint64, float64, float64, float64, "
+        "float64, float64, float64, float32[:, ::1], float64[:, ::1])"
+    )
+    def motion_into(q: F64_2D, cs: F32_2D, key: np.uint64, sx: float, sy: float, st: float,
+                    d0: float, d1: float, d2: float, z: F32_2D, out: F64_2D) -> None:
+        """:func:`motion_rng` writing the new rows into ``out`` ``(3, N)``.
+
+        (Returning a new array from a kernel costs more than the whole
+        motion of 1,000 particles here: numba boxes it through a pickled
+        dtype. The caller allocates with numpy instead.)
+        """
+        normals_into(key, z.reshape(z.size))
+        n = q.shape[1]
+        inv = 1.0 / _TWO_PI
+        for i in range(n):
+            c = np.float64(cs[0, i])
+            s = np.float64(cs[1, i])
+            out[0, i] = q[0, i] + (sx * np.float64(z[0, i]) + d0 * c - d1 * s)
+            out[1, i] = q[1, i] + (sy * np.float64(z[1, i]) + d1 * c + d0 * s)
+            y = q[2, i] + (st * np.float64(z[2, i]) + d2)
+            out[2, i] = y - _TWO_PI * np.rint(y * inv)
+
     @_sig("int64[::1](float64[::1], uint64, int64)")
     def sorted_search_rng(c: F64_1D, key: np.uint64, n: int) -> I64_1D:
         """:func:`sorted_search` of the stream's first ``n + 1`` exponentials."""
@@ -651,19 +674,20 @@ if ENABLED:
     # ------------------------------------------------- one fused correction
 
     @_sig(
-        "Tuple((float64, float64, float64[:, ::1], float64[:, ::1], float32[:, ::1]))("
+        "Tuple((float64, float64, int64))("
         "float64[:, ::1], float32[::1], float32[::1], float32[::1], float32[::1], boolean, "
         "float32, float32, float32[::1], float32, float32, float32, float32, float32, int64, "
         "float32[::1], float32, uint64, uint64, int64, float64, boolean, float64[::1], "
-        "float64[::1], int64[::1], int64[::1], int64, int64[::1])"
+        "float64[::1], int64[::1], int64[::1], int64, int64[::1], float64[::1], float32[::1], "
+        "float64[:, ::1])"
     )
     def correct(q: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D, has_ref: bool,
                 rx: np.float32, ry: np.float32, table: F32_1D, scale: np.float32,
                 ox: np.float32, oy: np.float32, hx: np.float32, hy: np.float32, stride: int,
                 gain: F32_1D, floor: np.float32, key1: np.uint64, key2: np.uint64,
                 k_more: int, ess_min: float, kld: bool, kscale: F64_1D, koffset: F64_1D,
-                kcoef: I64_1D, ktable: I64_1D, kt0: int,
-                kmax: I64_1D) -> tuple[float, float, F64_2D, F64_2D, F32_2D]:
+                kcoef: I64_1D, ktable: I64_1D, kt0: int, kmax: I64_1D, out: F64_1D,
+                cs: F32_1D, stats: F64_2D) -> tuple[float, float, int]:
         """One correction of particle rows ``q`` ``(3, N)``: weigh, resample, summarise.
 
         :func:`weights_fused` (arguments as there); if the total weight is
@@ -675,10 +699,12 @@ if ENABLED:
         :func:`kld_stop` with ``kscale … kmax`` and ``kt0`` the table time
         offset), then :func:`gather` and :func:`summary`.
 
-        Returns ``(total, ess, rows (3, n), stats (5, 3), cs (2, n))``:
-        ``stats`` = mean, covariance (3 rows), spread of the new set, ``cs``
-        its cos/sin rows. Without resampling (total not ``> 0`` or ESS below
-        ``ess_min``) ``rows`` is ``q`` and ``stats``, ``cs`` are empty.
+        Returns ``(total, ess, m)``, ``m`` the new set's size (0: not
+        resampled — total not ``> 0`` or ESS below ``ess_min``). Writes the
+        new rows ``(3, m)`` row-major into ``out[:3m]``, their cos/sin rows
+        ``(2, m)`` into ``cs[:2m]`` and ``stats`` ``(5, 3)`` = mean,
+        covariance (3 rows), spread. (Outputs from the caller: see
+        :func:`motion_into`.)
         """
         n = q.shape[1]
         w, c = weights_fused(q, bx, by, z, nhiv, has_ref, rx, ry, table, scale, ox, oy, hx, hy,
@@ -690,7 +716,7 @@ if ENABLED:
             ss += wi * wi
         ess = total * total / (n * ss) if ss > 0.0 else 0.0
         if not (total > 0.0 and ess >= ess_min):
-            return total, ess, q, np.empty((0, 3)), np.empty((2, 0), dtype=np.float32)
+            return total, ess, 0
         if kld:
             idx = sorted_search_rng(c, key1, kmax.shape[0])
             order = permutation(key2, kmax.shape[0])
@@ -702,18 +728,21 @@ if ENABLED:
             sel = sorted_search_rng(c, key1, n)
             if k_more > 0:
                 sel = more_passes_rng(w, sel, key2, k_more)
-        out = gather(q, sel)
         m = sel.shape[0]
-        cs = np.empty((2, m), dtype=np.float32)
-        mean, cov, spread = summary(out, cs)
-        stats = np.empty((5, 3))
+        rows_out = out[: 3 * m].reshape((3, m))
+        for i in range(m):
+            j = sel[i]
+            rows_out[0, i] = q[0, j]
+            rows_out[1, i] = q[1, j]
+            rows_out[2, i] = q[2, j]
+        mean, cov, spread = summary(rows_out, cs[: 2 * m].reshape((2, m)))
         for j in range(3):
             stats[0, j] = mean[j]
             stats[1, j] = cov[0, j]
             stats[2, j] = cov[1, j]
             stats[3, j] = cov[2, j]
             stats[4, j] = spread[j]
-        return total, ess, out, stats, cs
+        return total, ess, m
 
     def warmup() -> None:
         """Run every kernel once on a tiny input (loads the cache; no-op cost after)."""
@@ -744,7 +773,9 @@ if ENABLED:
         permutation(key, 2)
         ki = np.zeros(1, dtype=np.int64)
         correct(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, one, f1, key,
-                key, 0, 0.0, False, c.repeat(3), c.repeat(3), sel.repeat(3), ki, 0, ki)
+                key, 0, 0.0, False, c.repeat(3), c.repeat(3), sel.repeat(3), ki, 0, ki,
+                np.empty(3), np.empty(2, dtype=np.float32), np.empty((5, 3)))
+        motion_into(q, cs, key, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32, np.empty((3, 1)))
 
 else:
     motion = weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
@@ -752,6 +783,7 @@ else:
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
     exponentials_into = normals_into = permutation = None  # type: ignore[assignment]
     motion_rng = sorted_search_rng = more_passes_rng = correct = None  # type: ignore[assignment]
+    motion_into = None  # type: ignore[assignment]
 
     def warmup() -> None:
         """No kernels (numpy path): nothing to warm up."""

@@ -194,11 +194,13 @@ def sample_motion(
         work[3:5] = cos_sin
     key = _streams.draw_key(rng)  # the 3N normals: the stream of one key
     if _kernels.ENABLED:  # the same normals and sum in one call (float64 sum, not float32)
-        return _kernels.motion_rng(
+        out = np.empty((3, n))
+        _kernels.motion_into(
             _kernels.rows(particles), work[3:5], key, math.sqrt(var_xy + ex[0] ** 2),
             math.sqrt(var_xy + ex[1] ** 2), math.sqrt(var_yaw + ex[2] ** 2), d0, d1, d2,
-            work[:3],
-        ).T
+            work[:3], out,
+        )
+        return out.T
     work[:3] = _streams.normals32(key, 3 * n).reshape(3, n)
     a = np.array(
         [
