@@ -316,7 +316,7 @@ class Estimate:
 
 _ONES: dict[tuple[int, type], NDArray] = {}
 # KLD arguments of kernels.correct for the other variants (unused there)
-_NO_KLD = (np.zeros(3), np.zeros(3), np.zeros(3, dtype=np.int64), np.zeros(1, dtype=np.int64),
+_NO_KLD = (np.zeros((2, 3)), np.zeros(3, dtype=np.int64), np.zeros(1, dtype=np.int64),
            np.zeros(1, dtype=np.int64))
 
 
@@ -646,6 +646,8 @@ class ParticleFilter:
         self._two_keys = self._passes > 1 or self._is_kld
         self._fused = _kernels.ENABLED and self._keyed  # one kernel call per correction
         self._kld_kargs: tuple = ()
+        self._packed_for: object = None  # the reading geometry of ``_packed`` (kernels.correct)
+        self._packed: tuple = ()
         self.particles: FloatArray = np.empty((0, 3))
         self.last_estimate: Estimate | None = None
         self.n_updates = 0
@@ -883,8 +885,7 @@ class ParticleFilter:
         p = self.particles
         keys = None
         if self._keyed:  # the resampling's keys first, in every path
-            k1 = _streams.draw_key(rng)
-            keys = (k1, _streams.draw_key(rng) if self._two_keys else k1)
+            keys = _streams.draw_keys(rng, 2 if self._two_keys else 1)
             if self._fused and not self._yaw_unobserved:
                 est = self._correct_fused(p, reading, keys)
                 if est is not None:
@@ -914,7 +915,7 @@ class ParticleFilter:
             else:
                 sel = self._draw(c, rng, n)
             if passes > 1:
-                sel = self._more_passes(w, sel, passes - 1, None if keys is None else keys[1])
+                sel = self._more_passes(w, sel, passes - 1, None if keys is None else keys[-1])
             p = take_rows(p, sel)
         self._uniform_prior = False
         if self._yaw_unobserved:
@@ -924,7 +925,7 @@ class ParticleFilter:
         return self._finish(p, est, spread, work)
 
     def _correct_fused(
-        self, p: FloatArray, reading: BeaconReading, keys: tuple[np.uint64, np.uint64]
+        self, p: FloatArray, reading: BeaconReading, keys: NDArray[np.uint64]
     ) -> Estimate | None:
         """:meth:`_correct`'s common case in one kernel call (:func:`kernels.correct`).
 
@@ -943,14 +944,22 @@ class ParticleFilter:
                 self._kld_init()
             if self._kld_table is None:
                 return None
-            ks, ko, kc, kt, kmax = self._kld_kargs
+            kf, kc, kt, kmax = self._kld_kargs
             kt0 = self._kld_offset_t - cfg.n_particles
         else:
-            ks, ko, kc, kt, kmax = _NO_KLD
+            kf, kc, kt, kmax = _NO_KLD
             kt0 = 0
         ess_min = cfg.ess_threshold if self._tempered else 0.0
-        bx, by, nhiv, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, gain, fl = \
-            self._kernel_args(g)
+        if g is not self._packed_for:
+            _, _, _, has_ref, rx, ry, tab, sc, ox, oy, hx, hy, st, _, fl = self._kernel_args(g)
+            self._packed = (
+                np.ascontiguousarray(np.vstack([g.b32[0, :, 0], g.b32[1, :, 0], g.nhiv32[:, 0],
+                                                g.gain32[:, 0]]), dtype=np.float32),
+                np.array([rx, ry, sc, ox, oy, hx, hy, fl], dtype=np.float32),
+                has_ref, tab, st,
+            )
+            self._packed_for = g
+        gk, gs, has_ref, tab, st = self._packed
         n = p.shape[0]
         nmax = cfg.n_particles if kld else n
         out = np.empty(3 * nmax)
@@ -958,9 +967,8 @@ class ParticleFilter:
         cs = self._kld_cs if kld else self._work_for(n)[3:5].reshape(2 * n)
         stats = np.empty((5, 3))
         total, ess, m = _kernels.correct(
-            _kernels.rows(p), bx, by, self._prep.z32[:, 0], nhiv, has_ref, rx, ry,
-            tab, sc, ox, oy, hx, hy, st, gain, fl, keys[0], keys[1], self._passes - 1, ess_min,
-            kld, ks, ko, kc, kt, kt0, kmax, out, cs, stats,
+            _kernels.rows(p), gk, gs, has_ref, tab, st, self._prep.z32[:, 0], keys,
+            self._passes - 1, ess_min, kld, kf, kc, kt, kt0, kmax, out, cs, stats,
         )
         if m == 0:
             return None
@@ -1213,7 +1221,7 @@ class ParticleFilter:
         return Estimate(est.pose, cov, est.cov)
 
     def _kld_indices(
-        self, p: FloatArray, c: FloatArray, keys: tuple[np.uint64, np.uint64] | None = None
+        self, p: FloatArray, c: FloatArray, keys: NDArray[np.uint64] | None = None
     ) -> NDArray[np.int64]:
         """KLD-sampling: iid draws until the Fox bound for the occupied bins is met.
 
@@ -1227,8 +1235,7 @@ class ParticleFilter:
         nmax = self.config.n_particles
         rng = self.rng
         if keys is None:
-            k1 = _streams.draw_key(rng)
-            keys = (k1, _streams.draw_key(rng))
+            keys = _streams.draw_keys(rng, 2)
         if _kernels.ENABLED:
             if self._kld_need is None:
                 self._kld_init()
@@ -1316,6 +1323,8 @@ class ParticleFilter:
         )
         self._kld_coef = np.array([ny * nt, nt, 1], dtype=np.int64)
         if self._kld_table is not None:
-            self._kld_kargs = (self._kld_scale[:, 0].copy(), self._kld_offset[:, 0].copy(),
-                               self._kld_coef, self._kld_table, self._kld_kmax)
+            self._kld_kargs = (
+                np.ascontiguousarray(np.vstack([self._kld_scale[:, 0], self._kld_offset[:, 0]])),
+                self._kld_coef, self._kld_table, self._kld_kmax,
+            )
             self._kld_cs = np.empty(2 * nmax, dtype=np.float32)  # kernels.correct's scratch

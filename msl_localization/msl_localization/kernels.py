@@ -595,18 +595,18 @@ if ENABLED:
         return motion(q, z, cs, sx, sy, st, d0, d1, d2)
 
     @_sig(
-        "void(float64[:, ::1], float32[:, ::1], uint64, float64, float64, float64, "
+        "void(float64[:, ::1], float32[:, ::1], uint64[::1], float64, float64, float64, "
         "float64, float64, float64, float32[:, ::1], float64[:, ::1])"
     )
-    def motion_into(q: F64_2D, cs: F32_2D, key: np.uint64, sx: float, sy: float, st: float,
-                    d0: float, d1: float, d2: float, z: F32_2D, out: F64_2D) -> None:
-        """:func:`motion_rng` writing the new rows into ``out`` ``(3, N)``.
+    def motion_into(q: F64_2D, cs: F32_2D, keys: NDArray[np.uint64], sx: float, sy: float,
+                    st: float, d0: float, d1: float, d2: float, z: F32_2D, out: F64_2D) -> None:
+        """:func:`motion_rng` with the key ``keys[0]``, the new rows into ``out`` ``(3, N)``.
 
         (Returning a new array from a kernel costs more than the whole
         motion of 1,000 particles here: numba boxes it through a pickled
         dtype. The caller allocates with numpy instead.)
         """
-        normals_into(key, z.reshape(z.size))
+        normals_into(keys[0], z.reshape(z.size))
         n = q.shape[1]
         inv = 1.0 / _TWO_PI
         for i in range(n):
@@ -674,30 +674,30 @@ if ENABLED:
     # ------------------------------------------------- one fused correction
 
     @_sig(
-        "Tuple((float64, float64, int64))("
-        "float64[:, ::1], float32[::1], float32[::1], float32[::1], float32[::1], boolean, "
-        "float32, float32, float32[::1], float32, float32, float32, float32, float32, int64, "
-        "float32[::1], float32, uint64, uint64, int64, float64, boolean, float64[::1], "
-        "float64[::1], int64[::1], int64[::1], int64, int64[::1], float64[::1], float32[::1], "
-        "float64[:, ::1])"
+        "Tuple((float64, float64, int64))(float64[:, ::1], float32[:, ::1], float32[::1], "
+        "boolean, float32[::1], int64, float32[::1], uint64[::1], int64, float64, boolean, "
+        "float64[:, ::1], int64[::1], int64[::1], int64, int64[::1], float64[::1], "
+        "float32[::1], float64[:, ::1])"
     )
-    def correct(q: F64_2D, bx: F32_1D, by: F32_1D, z: F32_1D, nhiv: F32_1D, has_ref: bool,
-                rx: np.float32, ry: np.float32, table: F32_1D, scale: np.float32,
-                ox: np.float32, oy: np.float32, hx: np.float32, hy: np.float32, stride: int,
-                gain: F32_1D, floor: np.float32, key1: np.uint64, key2: np.uint64,
-                k_more: int, ess_min: float, kld: bool, kscale: F64_1D, koffset: F64_1D,
-                kcoef: I64_1D, ktable: I64_1D, kt0: int, kmax: I64_1D, out: F64_1D,
-                cs: F32_1D, stats: F64_2D) -> tuple[float, float, int]:
+    def correct(q: F64_2D, gk: F32_2D, gs: F32_1D, has_ref: bool, table: F32_1D, stride: int,
+                z: F32_1D, keys: NDArray[np.uint64], k_more: int, ess_min: float, kld: bool,
+                kf: F64_2D, kcoef: I64_1D, ktable: I64_1D, kt0: int, kmax: I64_1D,
+                out: F64_1D, cs: F32_1D, stats: F64_2D) -> tuple[float, float, int]:
         """One correction of particle rows ``q`` ``(3, N)``: weigh, resample, summarise.
 
-        :func:`weights_fused` (arguments as there); if the total weight is
-        ``> 0`` and the ESS fraction ``(Σw)²/(N·Σw²)`` is ``>= ess_min``: the
-        roulette wheel from the exponentials of ``key1``
-        (:func:`sorted_search_rng`), then either ``k_more`` further passes
-        from ``key2`` (:func:`more_passes_rng`) or, if ``kld``, KLD-sampling
-        with the permutation of ``key2`` (:func:`permutation`,
-        :func:`kld_stop` with ``kscale … kmax`` and ``kt0`` the table time
-        offset), then :func:`gather` and :func:`summary`.
+        :func:`weights_fused` with its arrays packed: ``gk`` ``(4, K)`` =
+        ``bx, by, nhiv, gain``; ``gs`` ``(8,)`` = ``rx, ry, scale, ox, oy, hx,
+        hy, floor``; ``z`` the values. If the total weight is ``> 0`` and the
+        ESS fraction ``(Σw)²/(N·Σw²)`` is ``>= ess_min``: the roulette wheel
+        from the exponentials of ``keys[0]`` (:func:`sorted_search_rng`),
+        then either ``k_more`` further passes from ``keys[1]``
+        (:func:`more_passes_rng`) or, if ``kld``, KLD-sampling with the
+        permutation of ``keys[1]`` (:func:`permutation`, :func:`kld_stop`
+        with ``kf`` = (scale, offset) rows, ``kcoef``, ``ktable``, ``kmax``
+        and ``kt0`` the table time offset), then :func:`gather` and
+        :func:`summary`. (Few, mostly array arguments: the dispatcher's
+        per-argument cost, ~0.2 µs for a numpy scalar, added up to more than
+        the resampling.)
 
         Returns ``(total, ess, m)``, ``m`` the new set's size (0: not
         resampled — total not ``> 0`` or ESS below ``ess_min``). Writes the
@@ -707,8 +707,8 @@ if ENABLED:
         :func:`motion_into`.)
         """
         n = q.shape[1]
-        w, c = weights_fused(q, bx, by, z, nhiv, has_ref, rx, ry, table, scale, ox, oy, hx, hy,
-                             stride, gain, floor)
+        w, c = weights_fused(q, gk[0], gk[1], z, gk[2], has_ref, gs[0], gs[1], table, gs[2],
+                             gs[3], gs[4], gs[5], gs[6], stride, gk[3], gs[7])
         total = c[n - 1]
         ss = 0.0
         for i in range(n):
@@ -718,16 +718,16 @@ if ENABLED:
         if not (total > 0.0 and ess >= ess_min):
             return total, ess, 0
         if kld:
-            idx = sorted_search_rng(c, key1, kmax.shape[0])
-            order = permutation(key2, kmax.shape[0])
-            stop = kld_stop(q, idx, order, kscale, koffset, kcoef, ktable, kt0, kmax)
+            idx = sorted_search_rng(c, keys[0], kmax.shape[0])
+            order = permutation(keys[1], kmax.shape[0])
+            stop = kld_stop(q, idx, order, kf[0], kf[1], kcoef, ktable, kt0, kmax)
             sel = np.empty(stop, dtype=np.int64)
             for i in range(stop):
                 sel[i] = idx[order[i]]
         else:
-            sel = sorted_search_rng(c, key1, n)
+            sel = sorted_search_rng(c, keys[0], n)
             if k_more > 0:
-                sel = more_passes_rng(w, sel, key2, k_more)
+                sel = more_passes_rng(w, sel, keys[1], k_more)
         m = sel.shape[0]
         rows_out = out[: 3 * m].reshape((3, m))
         for i in range(m):
@@ -772,10 +772,11 @@ if ENABLED:
         more_passes_rng(c, sel, key, 1)
         permutation(key, 2)
         ki = np.zeros(1, dtype=np.int64)
-        correct(q, one, one, one, one, False, f1, f1, one, f1, f1, f1, f1, f1, 1, one, f1, key,
-                key, 0, 0.0, False, c.repeat(3), c.repeat(3), sel.repeat(3), ki, 0, ki,
+        keys = np.ones(2, dtype=np.uint64)
+        correct(q, np.ones((4, 1), dtype=np.float32), np.ones(8, dtype=np.float32), False, one,
+                1, one, keys, 0, 0.0, False, np.ones((2, 3)), sel.repeat(3), ki, 0, ki,
                 np.empty(3), np.empty(2, dtype=np.float32), np.empty((5, 3)))
-        motion_into(q, cs, key, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32, np.empty((3, 1)))
+        motion_into(q, cs, keys, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32, np.empty((3, 1)))
 
 else:
     motion = weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]

@@ -192,16 +192,16 @@ def sample_motion(
             cos_sin = cos_sin_rows(q[2])
     if cos_sin is not None:
         work[3:5] = cos_sin
-    key = _streams.draw_key(rng)  # the 3N normals: the stream of one key
     if _kernels.ENABLED:  # the same normals and sum in one call (float64 sum, not float32)
         out = np.empty((3, n))
-        _kernels.motion_into(
-            _kernels.rows(particles), work[3:5], key, math.sqrt(var_xy + ex[0] ** 2),
+        _kernels.motion_into(  # the 3N normals: the stream of one key
+            _kernels.rows(particles), work[3:5], _streams.draw_keys(rng, 1),
+            math.sqrt(var_xy + ex[0] ** 2),
             math.sqrt(var_xy + ex[1] ** 2), math.sqrt(var_yaw + ex[2] ** 2), d0, d1, d2,
             work[:3], out,
         )
         return out.T
-    work[:3] = _streams.normals32(key, 3 * n).reshape(3, n)
+    work[:3] = _streams.normals32(_streams.draw_key(rng), 3 * n).reshape(3, n)
     a = np.array(
         [
             [math.sqrt(var_xy + ex[0] ** 2), 0.0, 0.0, d0, -d1, 0.0],

@@ -62,6 +62,11 @@ def draw_key(rng: np.random.Generator) -> np.uint64:
     return np.uint64(rng.bit_generator.random_raw())
 
 
+def draw_keys(rng: np.random.Generator, k: int) -> NDArray[np.uint64]:
+    """``k`` keys ``(k,)`` at once: the same as ``k`` calls of :func:`draw_key` (one call)."""
+    return rng.bit_generator.random_raw(k)
+
+
 def words(key: int | np.uint64, n: int) -> NDArray[np.uint64]:
     """The stream's first ``n`` 64-bit words ``(n,)`` (SplitMix64 from ``key``)."""
     z = np.uint64(key) + np.arange(1, n + 1, dtype=np.uint64) * GAMMA
