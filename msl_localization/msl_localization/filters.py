@@ -745,11 +745,24 @@ class ParticleFilter:
         if self._yaw_unobserved and (d[0] != 0.0 or d[1] != 0.0):
             self._yaw_unobserved = False  # from now on motion informs the heading
         rough = self._rough_sigma
-        self._add_noise(*motion_variance(d, dt, self.config.motion), rough)
+        var_xy, var_yaw = motion_variance(d, dt, self.config.motion)
+        self._add_noise(var_xy, var_yaw, rough)
         p = self.particles
-        work = self._work_for(p.shape[0])
-        cs = None if self._cs_for is p else cos_sin_rows(p[:, 2], work[3:5])
-        self.particles = sample_motion(p, d, dt, self.config.motion, self.rng, rough, cs, work)
+        n = p.shape[0]
+        work = self._work_for(n)
+        if _kernels.ENABLED and self._cs_for is p:  # sample_motion's kernel path, inlined
+            ex = (0.0, 0.0, 0.0) if rough is None else rough
+            out = np.empty((3, n))
+            _kernels.motion_into(
+                _kernels.rows(p), work[3:5], _streams.draw_keys(self.rng, 1),
+                math.sqrt(var_xy + ex[0] ** 2), math.sqrt(var_xy + ex[1] ** 2),
+                math.sqrt(var_yaw + ex[2] ** 2), d[0], d[1], d[2], work[:3], out,
+            )
+            self.particles = out.T
+        else:
+            cs = None if self._cs_for is p else cos_sin_rows(p[:, 2], work[3:5])
+            self.particles = sample_motion(p, d, dt, self.config.motion, self.rng, rough, cs,
+                                           work)
         self._rough_sigma = None
         self._cs_for = None
 
@@ -1001,7 +1014,7 @@ class ParticleFilter:
         if slow > 0 and self.w_slow > 0:
             prob = 1.0 - self.w_fast / self.w_slow
             if prob > 0:
-                inj = rng.random(p.shape[0]) < prob
+                inj = self._uniforms(p.shape[0]) < prob
                 k_inj = int(np.count_nonzero(inj))
                 if k_inj:
                     p[inj] = self.map.sample_free_poses(k_inj, rng)
@@ -1018,6 +1031,15 @@ class ParticleFilter:
         self.particles = p
         self._cs_for = p if work is not None else None
         return est
+
+    def _uniforms(self, n: int) -> NDArray[np.float32]:
+        """``n`` uniforms ``(n,)`` in ``(0, 1]``: the stream of one key from ``rng``."""
+        keys = _streams.draw_keys(self.rng, 1)
+        if _kernels.ENABLED:
+            u = np.empty(n, dtype=np.float32)
+            _kernels.uniforms_into(keys, u)
+            return u
+        return _streams.uniforms24(keys[0], n)
 
     def _work_for(self, n: int) -> NDArray[np.float32]:
         """The motion work array for a set of ``n`` particles (kept per size)."""

@@ -454,6 +454,19 @@ if ENABLED:
         for j in range(n - h):
             out[h + j] = np.float64(b[j])
 
+    @_sig("void(uint64[::1], float32[::1])")
+    def uniforms_into(keys: NDArray[np.uint64], out: F32_1D) -> None:
+        """``out`` ``(n,)`` = the first ``n`` uniforms of the stream of ``keys[0]``."""
+        n = out.shape[0]
+        h = (n + 1) // 2
+        a = np.empty(h, dtype=np.float32)
+        b = np.empty(h, dtype=np.float32)
+        _halves(keys[0], a, b)
+        for j in range(h):
+            out[j] = a[j]
+        for j in range(n - h):
+            out[h + j] = b[j]
+
     @_sig("void(uint64, float32[::1])")
     def normals_into(key: np.uint64, out: F32_1D) -> None:
         """``out`` ``(n,)`` = the stream's first ``n`` standard normals (Box–Muller)."""
@@ -773,6 +786,7 @@ if ENABLED:
         permutation(key, 2)
         ki = np.zeros(1, dtype=np.int64)
         keys = np.ones(2, dtype=np.uint64)
+        uniforms_into(keys, one)
         correct(q, np.ones((4, 1), dtype=np.float32), np.ones(8, dtype=np.float32), False, one,
                 1, one, keys, 0, 0.0, False, np.ones((2, 3)), sel.repeat(3), ki, 0, ki,
                 np.empty(3), np.empty(2, dtype=np.float32), np.empty((5, 3)))
@@ -783,6 +797,7 @@ else:
     cos_sin = summary = None  # type: ignore[assignment]
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
     exponentials_into = normals_into = permutation = None  # type: ignore[assignment]
+    uniforms_into = None  # type: ignore[assignment]
     motion_rng = sorted_search_rng = more_passes_rng = correct = None  # type: ignore[assignment]
     motion_into = None  # type: ignore[assignment]
 

@@ -112,6 +112,9 @@ def test_kernel_streams_are_bit_identical_to_the_numpy_reference(key: int, n: in
     kernels.normals_into(k, z)
     np.testing.assert_array_equal(z, streams.normals32(k, n))
     np.testing.assert_array_equal(kernels.permutation(k, n), streams.permutation(k, n))
+    u = np.empty(n, dtype=np.float32)
+    kernels.uniforms_into(np.array([key], dtype=np.uint64), u)
+    np.testing.assert_array_equal(u, streams.uniforms24(k, n))
 
 
 @needs_kernels
