@@ -6,7 +6,8 @@ in one pass over the particles instead of a dozen numpy calls (numpy's
 per-call cost dominates at 1,000 particles). The numpy functions stay the
 reference; ``test/test_kernels.py`` checks every kernel against them.
 
-* :func:`motion` — compose the odometry increment, add the noise, wrap yaw
+* :func:`motion_into` — draw the motion noise, compose the odometry
+  increment, add the noise, wrap yaw
   (:func:`~msl_localization.models.sample_motion`);
 * :func:`weights_fused` (= :func:`weight_exponents`, a polynomial float32
   ``exp`` and :func:`weights_cumsum`) — likelihood × free-cell indicator and
@@ -20,15 +21,29 @@ reference; ``test/test_kernels.py`` checks every kernel against them.
   (:func:`~msl_localization.filters.take_rows`);
 * :func:`sorted_search` / :func:`more_passes` — roulette-wheel index search
   from sorted uniforms by a merge walk (``searchsorted(side="right")``);
-* :func:`kld_stop` — KLD-sampling's bin keys and first-hit counting.
+* :func:`kld_stop` — KLD-sampling's bin keys and first-hit counting;
+* :func:`correct` — one whole correction (weights, ESS, roulette wheel and
+  extra passes or KLD-sampling, gather, summary) in one call;
+* :func:`exponentials_into`, :func:`normals_into`, :func:`uniforms_into`,
+  :func:`permutation` — the random stream of :mod:`msl_localization.streams`
+  (bit-identical to its numpy reference), used by the ``*_rng`` kernels.
 
 numba's scalar ``exp`` and ``cos`` call libm (8× slower here than numpy's
 SIMD loops), so the kernels use float32 Cephes polynomials that compile to
 plain arithmetic (within 1e-6 relative / 2e-7 absolute of numpy's, tested).
 
-Random numbers are never drawn here: the callers draw them from the filter's
-own ``numpy.random.Generator`` exactly as the numpy path does and pass them
-in, so both paths consume the same stream.
+Random numbers: the callers draw one 64-bit key per use from the filter's
+own ``numpy.random.Generator`` (``random_raw``) exactly as the numpy path
+does, and the kernels expand it into variates by the counter-based stream of
+:mod:`msl_localization.streams` (SplitMix64, Box–Muller, ``-log u``,
+Fisher–Yates) — the same numbers as the numpy path, bit for bit. numba's
+and numpy's global random states are never used.
+
+Kernels write into arrays the caller allocates where they are called per
+step (:func:`motion_into`, :func:`correct`): numba boxes every array a kernel
+returns through a pickled dtype (1–5 µs each here), and the dispatcher pays
+per argument (numpy scalars most), so the per-step kernels take few, mostly
+array, arguments.
 
 Switch: the environment variable ``MSL_PF_KERNELS=numpy`` (read once, at
 import) forces the numpy path; if numba cannot be imported the numpy path is
@@ -125,31 +140,6 @@ if ENABLED:
         return _nb.njit(s, cache=_CACHE, nogil=True, error_model="numpy")
 
     # ------------------------------------------------------------------ motion
-
-    @_sig(
-        "float64[:, ::1](float64[:, ::1], float32[:, ::1], float32[:, ::1], float64, float64, "
-        "float64, float64, float64, float64)"
-    )
-    def motion(q: F64_2D, z: F32_2D, cs: F32_2D, sx: float, sy: float, st: float,
-               d0: float, d1: float, d2: float) -> F64_2D:
-        """New particle rows ``(3, N)`` float64: rows ``q`` ``(3, N)`` moved by ``(d0, d1, d2)``.
-
-        ``z`` ``(3, N)`` float32 standard normals, ``cs`` ``(2, N)`` float32
-        cos and sin of the yaws, ``sx, sy, st`` the noise std per axis (m, m,
-        rad), ``(d0, d1, d2)`` the body-frame increment (m, m, rad). Yaw
-        wrapped to ``[-π, π]`` by ``θ - 2π·rint(θ/2π)``.
-        """
-        n = q.shape[1]
-        out = np.empty((3, n))
-        inv = 1.0 / _TWO_PI
-        for i in range(n):
-            c = np.float64(cs[0, i])
-            s = np.float64(cs[1, i])
-            out[0, i] = q[0, i] + (sx * np.float64(z[0, i]) + d0 * c - d1 * s)
-            out[1, i] = q[1, i] + (sy * np.float64(z[1, i]) + d1 * c + d0 * s)
-            y = q[2, i] + (st * np.float64(z[2, i]) + d2)
-            out[2, i] = y - _TWO_PI * np.rint(y * inv)
-        return out
 
     # -------------------------------------------------------------- weights
 
@@ -595,29 +585,21 @@ if ENABLED:
     # ------------------------------------------- the same, drawing from a key
 
     @_sig(
-        "float64[:, ::1](float64[:, ::1], float32[:, ::1], uint64, float64, float64, float64, "
-        "float64, float64, float64, float32[:, ::1])"
-    )
-    def motion_rng(q: F64_2D, cs: F32_2D, key: np.uint64, sx: float, sy: float, st: float,
-                   d0: float, d1: float, d2: float, z: F32_2D) -> F64_2D:
-        """:func:`motion` with the normals ``z`` ``(3, N)`` (written) from the stream of ``key``.
-
-        ``z`` row-major = the stream's first ``3N`` normals (:func:`normals_into`).
-        """
-        normals_into(key, z.reshape(z.size))
-        return motion(q, z, cs, sx, sy, st, d0, d1, d2)
-
-    @_sig(
         "void(float64[:, ::1], float32[:, ::1], uint64[::1], float64, float64, float64, "
         "float64, float64, float64, float32[:, ::1], float64[:, ::1])"
     )
     def motion_into(q: F64_2D, cs: F32_2D, keys: NDArray[np.uint64], sx: float, sy: float,
                     st: float, d0: float, d1: float, d2: float, z: F32_2D, out: F64_2D) -> None:
-        """:func:`motion_rng` with the key ``keys[0]``, the new rows into ``out`` ``(3, N)``.
+        """New particle rows into ``out`` ``(3, N)``: rows ``q`` moved by ``(d0, d1, d2)``.
 
-        (Returning a new array from a kernel costs more than the whole
-        motion of 1,000 particles here: numba boxes it through a pickled
-        dtype. The caller allocates with numpy instead.)
+        ``z`` ``(3, N)`` float32 (written): the standard normals, row-major
+        the first ``3N`` of the stream of ``keys[0]`` (:func:`normals_into`);
+        ``cs`` ``(2, N)`` float32 cos and sin of the yaws, ``sx, sy, st`` the
+        noise std per axis (m, m, rad), ``(d0, d1, d2)`` the body-frame
+        increment (m, m, rad). Yaw wrapped to ``[-π, π]`` by ``θ -
+        2π·rint(θ/2π)``. (The caller allocates ``out``: returning a new
+        array from a kernel costs more than the whole motion of 1,000
+        particles here, numba boxes it through a pickled dtype.)
         """
         normals_into(keys[0], z.reshape(z.size))
         n = q.shape[1]
@@ -762,7 +744,6 @@ if ENABLED:
         q = np.zeros((3, 1))
         z32 = np.zeros((3, 1), dtype=np.float32)
         cs = np.ones((2, 1), dtype=np.float32)
-        motion(q, z32, cs, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         one = np.ones(1, dtype=np.float32)
         f1 = np.float32(1.0)
         e = np.empty((1, 1), dtype=np.float32)
@@ -779,7 +760,6 @@ if ENABLED:
         more_passes(c, sel, np.ones((1, 2)))
         kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
         key = np.uint64(1)
-        motion_rng(q, cs, key, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32)
         sorted_search_rng(c, key, 1)
         more_passes_rng(one, sel, key, 1)
         more_passes_rng(c, sel, key, 1)
@@ -793,12 +773,12 @@ if ENABLED:
         motion_into(q, cs, keys, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32, np.empty((3, 1)))
 
 else:
-    motion = weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
+    weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
     cos_sin = summary = None  # type: ignore[assignment]
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
     exponentials_into = normals_into = permutation = None  # type: ignore[assignment]
     uniforms_into = None  # type: ignore[assignment]
-    motion_rng = sorted_search_rng = more_passes_rng = correct = None  # type: ignore[assignment]
+    sorted_search_rng = more_passes_rng = correct = None  # type: ignore[assignment]
     motion_into = None  # type: ignore[assignment]
 
     def warmup() -> None:

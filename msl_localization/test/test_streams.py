@@ -124,10 +124,18 @@ def test_motion_kernel_uses_the_stream_normals() -> None:
     q = np.ascontiguousarray(rng.normal(size=(3, n)))
     cs = np.ascontiguousarray(np.vstack([np.cos(q[2]), np.sin(q[2])]).astype(np.float32))
     z = np.empty((3, n), dtype=np.float32)
-    got = kernels.motion_rng(q, cs, np.uint64(77), 0.1, 0.2, 0.3, 0.5, -0.1, 0.05, z)
+    got = np.empty((3, n))
+    kernels.motion_into(q, cs, np.array([77], dtype=np.uint64), 0.1, 0.2, 0.3, 0.5, -0.1, 0.05,
+                        z, got)
     zr = streams.normals32(77, 3 * n).reshape(3, n)
     np.testing.assert_array_equal(z, zr)
-    np.testing.assert_array_equal(got, kernels.motion(q, zr, cs, 0.1, 0.2, 0.3, 0.5, -0.1, 0.05))
+    c, s = cs.astype(np.float64)
+    z64 = zr.astype(np.float64)
+    ref = np.vstack([q[0] + (0.1 * z64[0] + 0.5 * c - -0.1 * s),
+                     q[1] + (0.2 * z64[1] + -0.1 * c + 0.5 * s),
+                     q[2] + (0.3 * z64[2] + 0.05)])
+    ref[2] -= 2 * np.pi * np.rint(ref[2] / (2 * np.pi))
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
 def test_same_generator_seed_gives_the_same_filter_draws() -> None:
