@@ -4,6 +4,7 @@
 # ("/**" matches the node in any namespace.) Lengths m, speeds m/s, angles rad, times s.
 # strategy: enn | lawnmower | random_walk | brw | gradient | pso | gso | frontier
 # (pso and gso are team-coupled: one process, robots:=[agent_0, ...]).
+# escape: enn's stall reflex (msl_agents.search.escape); false = the bare networks.
 # detector: peakfit (detector_* thresholds = msl_agents.search.detector.DetectorConfig)
 #   | peak (peak_* thresholds).
 /**:
@@ -12,6 +13,7 @@
     - ''
     strategy: enn
     policy: ''
+    escape: true
     team_size: 0
     team_index: -1
     thrust1: 0.5

@@ -9,6 +9,12 @@ reported/confirmed sources: :mod:`msl_agents.enn.inputs`), so a team of
 One instance can run P different policies at once (training: every member of
 the population on copies of one world): world ``w`` uses policy
 ``w // (W / P)``. The node and the benchmark use one policy (P = 1).
+
+A network's command is a fixed function of its inputs, so a robot whose move
+is impossible (pressed against a wall, a parked robot in the way) would ask
+for it forever; :class:`msl_agents.search.escape.StallEscape` (on by default,
+``escape=None`` turns it off, as training does) takes over for a short random
+run when a robot's own estimate stops following its commands.
 """
 
 from __future__ import annotations
@@ -21,8 +27,12 @@ from msl_agents.enn.inputs import FeatureExtractor, InputSpec
 from msl_agents.enn.net import Arch, forward, outputs_to_command
 from msl_agents.enn.policy import Policy, load_policy
 from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
+from msl_agents.search.escape import EscapeConfig, StallEscape
 
 __all__ = ["EnnStrategy"]
+
+#: The stall reflex of the node and the benchmark.
+DEFAULT_ESCAPE = EscapeConfig()
 
 
 class EnnStrategy(SearchStrategy):
@@ -33,6 +43,8 @@ class EnnStrategy(SearchStrategy):
         weights: optional ``(P, D)`` weights that replace the policy's (training);
             the policy then only gives the architecture and input spec.
         frontier_period: ticks between frontier-field updates (see inputs).
+        escape: the stall reflex's settings (default on), or None for the bare
+            networks (training, and the thesis's agents).
     """
 
     name: ClassVar[str] = "enn"
@@ -43,6 +55,7 @@ class EnnStrategy(SearchStrategy):
         policy: Policy | None = None,
         weights: np.ndarray | None = None,
         frontier_period: int = 10,
+        escape: EscapeConfig | None = DEFAULT_ESCAPE,
     ) -> None:
         self.policy = policy if policy is not None else load_policy()
         self.arch: Arch = self.policy.arch
@@ -55,9 +68,11 @@ class EnnStrategy(SearchStrategy):
         self.frontier_period = int(frontier_period)
         self.env: SearchEnv | None = None
         self.features: FeatureExtractor | None = None
+        self.escape = StallEscape(escape) if escape is not None else None
 
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
-        """Start a mission (``rng`` is unused: the policy is deterministic)."""
+        """Start a mission (the policy is deterministic; ``rng`` seeds the stall
+        reflex's escape headings)."""
         p = self.weights.shape[0]
         if env.n_worlds % p:
             raise ValueError(f"{env.n_worlds} worlds cannot be split among {p} policies")
@@ -75,6 +90,8 @@ class EnnStrategy(SearchStrategy):
             origin=g.origin,
             frontier_period=self.frontier_period,
         )
+        if self.escape is not None:
+            self.escape.reset(env, rng)
 
     def inputs(self, obs: SearchObs) -> np.ndarray:
         """The network inputs ``(W, R, F)`` of this tick."""
@@ -92,4 +109,6 @@ class EnnStrategy(SearchStrategy):
         lim = self.env.limits
         cmd = outputs_to_command(out, lim.thrust1, lim.thrust2, lim.max_omega,
                                  self.policy.output_mapping)
+        if self.escape is not None:
+            cmd = self.escape.filter(obs.pose, obs.active, cmd)
         return np.where(obs.active[..., None], cmd, 0.0)
