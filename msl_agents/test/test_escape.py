@@ -103,3 +103,19 @@ def test_a_robot_escapes_the_same_way_alone_or_served_with_its_team() -> None:
 def test_bad_settings_are_refused() -> None:
     with pytest.raises(ValueError):
         StallEscape(EscapeConfig(min_progress=1.5))
+
+
+def test_the_evolved_team_no_longer_stands_still_in_a_generated_maze() -> None:
+    """Generated maze 9101 (never used for training or tuning): without the reflex both
+    evolved searchers push against a wall / the parked MDP agent from the 6th second on."""
+    from msl_agents.benchmark.runner import MissionBatch
+    from msl_sim.scenario.generate import generate_scenario
+
+    scn = generate_scenario("maze", 9101)
+    batch = MissionBatch(scn, [("enn", 1, {}), ("enn", 1, {"escape": None})], 9101,
+                         max_ticks=300)
+    with_reflex, bare = batch.run()
+    assert bare["path_length_m"] < 10.0  # 2 robots, 60 s: stuck
+    assert with_reflex["path_length_m"] > 5 * bare["path_length_m"]
+    assert with_reflex["coverage"] > 2 * bare["coverage"]
+    assert batch.groups[0].strategy.escape.escapes.sum() >= 2
