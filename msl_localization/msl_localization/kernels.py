@@ -6,7 +6,8 @@ in one pass over the particles instead of a dozen numpy calls (numpy's
 per-call cost dominates at 1,000 particles). The numpy functions stay the
 reference; ``test/test_kernels.py`` checks every kernel against them.
 
-* :func:`motion` — compose the odometry increment, add the noise, wrap yaw
+* :func:`motion_into` — draw the motion noise, compose the odometry
+  increment, add the noise, wrap yaw
   (:func:`~msl_localization.models.sample_motion`);
 * :func:`weights_fused` (= :func:`weight_exponents`, a polynomial float32
   ``exp`` and :func:`weights_cumsum`) — likelihood × free-cell indicator and
@@ -20,15 +21,29 @@ reference; ``test/test_kernels.py`` checks every kernel against them.
   (:func:`~msl_localization.filters.take_rows`);
 * :func:`sorted_search` / :func:`more_passes` — roulette-wheel index search
   from sorted uniforms by a merge walk (``searchsorted(side="right")``);
-* :func:`kld_stop` — KLD-sampling's bin keys and first-hit counting.
+* :func:`kld_stop` — KLD-sampling's bin keys and first-hit counting;
+* :func:`correct` — one whole correction (weights, ESS, roulette wheel and
+  extra passes or KLD-sampling, gather, summary) in one call;
+* :func:`exponentials_into`, :func:`normals_into`, :func:`uniforms_into`,
+  :func:`permutation` — the random stream of :mod:`msl_localization.streams`
+  (bit-identical to its numpy reference), used by the ``*_rng`` kernels.
 
 numba's scalar ``exp`` and ``cos`` call libm (8× slower here than numpy's
 SIMD loops), so the kernels use float32 Cephes polynomials that compile to
 plain arithmetic (within 1e-6 relative / 2e-7 absolute of numpy's, tested).
 
-Random numbers are never drawn here: the callers draw them from the filter's
-own ``numpy.random.Generator`` exactly as the numpy path does and pass them
-in, so both paths consume the same stream.
+Random numbers: the callers draw one 64-bit key per use from the filter's
+own ``numpy.random.Generator`` (``random_raw``) exactly as the numpy path
+does, and the kernels expand it into variates by the counter-based stream of
+:mod:`msl_localization.streams` (SplitMix64, Box–Muller, ``-log u``,
+Fisher–Yates) — the same numbers as the numpy path, bit for bit. numba's
+and numpy's global random states are never used.
+
+Kernels write into arrays the caller allocates where they are called per
+step (:func:`motion_into`, :func:`correct`): numba boxes every array a kernel
+returns through a pickled dtype (1–5 µs each here), and the dispatcher pays
+per argument (numpy scalars most), so the per-step kernels take few, mostly
+array, arguments.
 
 Switch: the environment variable ``MSL_PF_KERNELS=numpy`` (read once, at
 import) forces the numpy path; if numba cannot be imported the numpy path is
@@ -53,6 +68,8 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
+
+from msl_localization import streams as _st
 
 F64_1D = NDArray[np.float64]  # shapes in the docstrings
 F64_2D = NDArray[np.float64]
@@ -80,6 +97,12 @@ ENABLED: bool = _nb is not None
 
 _TWO_PI = 2.0 * np.pi
 _HALF_PI32 = np.float32(np.pi / 2)
+# the random stream's constants (msl_localization.streams)
+_GAMMA, _MIX1, _MIX2, _U24, _MASK24 = (_st.GAMMA, _st.MIX1, _st.MIX2, _st.U24, _st.MASK24)
+_SQRTHF, _LQ1, _LQ2 = _st.SQRTHF, _st.LOG_Q1, _st.LOG_Q2
+_LP0, _LP1, _LP2, _LP3, _LP4, _LP5, _LP6, _LP7, _LP8 = _st.LOG_P
+_TWO_PI32, _PI32 = _st.TWO_PI32, _st.PI32
+_U53 = 2.0**-53
 
 
 def rows(p: F64_2D) -> F64_2D:
@@ -117,31 +140,6 @@ if ENABLED:
         return _nb.njit(s, cache=_CACHE, nogil=True, error_model="numpy")
 
     # ------------------------------------------------------------------ motion
-
-    @_sig(
-        "float64[:, ::1](float64[:, ::1], float32[:, ::1], float32[:, ::1], float64, float64, "
-        "float64, float64, float64, float64)"
-    )
-    def motion(q: F64_2D, z: F32_2D, cs: F32_2D, sx: float, sy: float, st: float,
-               d0: float, d1: float, d2: float) -> F64_2D:
-        """New particle rows ``(3, N)`` float64: rows ``q`` ``(3, N)`` moved by ``(d0, d1, d2)``.
-
-        ``z`` ``(3, N)`` float32 standard normals, ``cs`` ``(2, N)`` float32
-        cos and sin of the yaws, ``sx, sy, st`` the noise std per axis (m, m,
-        rad), ``(d0, d1, d2)`` the body-frame increment (m, m, rad). Yaw
-        wrapped to ``[-π, π]`` by ``θ - 2π·rint(θ/2π)``.
-        """
-        n = q.shape[1]
-        out = np.empty((3, n))
-        inv = 1.0 / _TWO_PI
-        for i in range(n):
-            c = np.float64(cs[0, i])
-            s = np.float64(cs[1, i])
-            out[0, i] = q[0, i] + (sx * np.float64(z[0, i]) + d0 * c - d1 * s)
-            out[1, i] = q[1, i] + (sy * np.float64(z[1, i]) + d1 * c + d0 * s)
-            y = q[2, i] + (st * np.float64(z[2, i]) + d2)
-            out[2, i] = y - _TWO_PI * np.rint(y * inv)
-        return out
 
     # -------------------------------------------------------------- weights
 
@@ -388,6 +386,110 @@ if ENABLED:
         spread[2] = hi2 - lo2
         return mean, cov, spread
 
+    # -------------------------------------------------------- random stream
+    # msl_localization.streams is the numpy reference of these (bit-identical).
+
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy", inline="always")
+    def _word(key: np.uint64, j: int) -> np.uint64:
+        """Word ``j`` of the SplitMix64 stream from ``key``."""
+        z = key + np.uint64(j + 1) * _GAMMA
+        z = (z ^ (z >> np.uint64(30))) * _MIX1
+        z = (z ^ (z >> np.uint64(27))) * _MIX2
+        return z ^ (z >> np.uint64(31))
+
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy", inline="always")
+    def _log32(v: np.float32) -> np.float32:
+        """``log v`` in float32 for normal ``v > 0`` (Cephes ``logf``; selects, no libm)."""
+        f32 = np.float32
+        b = np.float32(v).view(np.int32)
+        e = f32((b >> np.int32(23)) - np.int32(126))
+        m = np.int32((b & np.int32(0x7FFFFF)) | np.int32(0x3F000000)).view(np.float32)
+        small = m < _SQRTHF
+        e = e - f32(1.0) if small else e
+        m = m + m - f32(1.0) if small else m - f32(1.0)
+        z = m * m
+        y = ((((((((_LP0 * m + _LP1) * m + _LP2) * m + _LP3) * m + _LP4) * m + _LP5) * m
+               + _LP6) * m + _LP7) * m + _LP8) * m * z
+        y = y + _LQ1 * e
+        y = y + f32(-0.5) * z
+        return m + y + _LQ2 * e
+
+    @_nb.njit(cache=_CACHE, nogil=True, error_model="numpy")
+    def _halves(key: np.uint64, a: F32_1D, b: F32_1D) -> None:
+        """``a``, ``b`` ``(h,)`` = the uniforms of words ``0..h-1`` (high / low 24 bits).
+
+        (Separate arrays and one store per array and loop throughout: numba
+        cannot prove that two offsets into one array do not alias, and then
+        does not vectorise.)
+        """
+        for j in range(a.shape[0]):
+            w = _word(key, j)
+            a[j] = np.float32(np.int32(w >> np.uint64(40)) + np.int32(1)) * _U24
+            b[j] = np.float32(np.int32((w >> np.uint64(8)) & _MASK24) + np.int32(1)) * _U24
+
+    @_sig("void(uint64, float64[::1])")
+    def exponentials_into(key: np.uint64, out: F64_1D) -> None:
+        """``out`` ``(n,)`` = the stream's first ``n`` standard exponentials."""
+        n = out.shape[0]
+        h = (n + 1) // 2
+        a = np.empty(h, dtype=np.float32)
+        b = np.empty(h, dtype=np.float32)
+        _halves(key, a, b)
+        for j in range(h):
+            a[j] = -_log32(a[j])
+        for j in range(h):
+            b[j] = -_log32(b[j])
+        for j in range(h):
+            out[j] = np.float64(a[j])
+        for j in range(n - h):
+            out[h + j] = np.float64(b[j])
+
+    @_sig("void(uint64[::1], float32[::1])")
+    def uniforms_into(keys: NDArray[np.uint64], out: F32_1D) -> None:
+        """``out`` ``(n,)`` = the first ``n`` uniforms of the stream of ``keys[0]``."""
+        n = out.shape[0]
+        h = (n + 1) // 2
+        a = np.empty(h, dtype=np.float32)
+        b = np.empty(h, dtype=np.float32)
+        _halves(keys[0], a, b)
+        for j in range(h):
+            out[j] = a[j]
+        for j in range(n - h):
+            out[h + j] = b[j]
+
+    @_sig("void(uint64, float32[::1])")
+    def normals_into(key: np.uint64, out: F32_1D) -> None:
+        """``out`` ``(n,)`` = the stream's first ``n`` standard normals (Box–Muller)."""
+        n = out.shape[0]
+        h = (n + 1) // 2
+        a = np.empty(h, dtype=np.float32)
+        b = np.empty(h, dtype=np.float32)
+        c = np.empty(h, dtype=np.float32)
+        s = np.empty(h, dtype=np.float32)
+        _halves(key, a, b)
+        for j in range(h):
+            a[j] = np.sqrt(np.float32(-2.0) * _log32(a[j]))
+        for j in range(h):
+            t = b[j] * _TWO_PI32 - _PI32
+            c[j] = _cos32(t)
+            s[j] = _cos32(t - _HALF_PI32)
+        for j in range(h):
+            out[j] = a[j] * c[j]
+        for j in range(n - h):
+            out[h + j] = a[j] * s[j]
+
+    @_sig("int64[::1](uint64, int64)")
+    def permutation(key: np.uint64, n: int) -> I64_1D:
+        """The stream's permutation of ``range(n)`` (Fisher–Yates as the reference)."""
+        p = np.arange(n)
+        for i in range(n - 1, 0, -1):
+            f = np.float64(_word(key, i) >> np.uint64(11)) * _U53
+            j = min(np.int64(f * np.float64(i + 1)), i)
+            t = p[i]
+            p[i] = p[j]
+            p[j] = t
+        return p
+
     # ----------------------------------------------------------- resampling
 
     @_sig("float64[:, ::1](float64[:, ::1], int64[::1])")
@@ -480,6 +582,57 @@ if ENABLED:
     composed indices ``(n,)``.
     """
 
+    # ------------------------------------------- the same, drawing from a key
+
+    @_sig(
+        "void(float64[:, ::1], float32[:, ::1], uint64[::1], float64, float64, float64, "
+        "float64, float64, float64, float32[:, ::1], float64[:, ::1])"
+    )
+    def motion_into(q: F64_2D, cs: F32_2D, keys: NDArray[np.uint64], sx: float, sy: float,
+                    st: float, d0: float, d1: float, d2: float, z: F32_2D, out: F64_2D) -> None:
+        """New particle rows into ``out`` ``(3, N)``: rows ``q`` moved by ``(d0, d1, d2)``.
+
+        ``z`` ``(3, N)`` float32 (written): the standard normals, row-major
+        the first ``3N`` of the stream of ``keys[0]`` (:func:`normals_into`);
+        ``cs`` ``(2, N)`` float32 cos and sin of the yaws, ``sx, sy, st`` the
+        noise std per axis (m, m, rad), ``(d0, d1, d2)`` the body-frame
+        increment (m, m, rad). Yaw wrapped to ``[-π, π]`` by ``θ -
+        2π·rint(θ/2π)``. (The caller allocates ``out``: returning a new
+        array from a kernel costs more than the whole motion of 1,000
+        particles here, numba boxes it through a pickled dtype.)
+        """
+        normals_into(keys[0], z.reshape(z.size))
+        n = q.shape[1]
+        inv = 1.0 / _TWO_PI
+        for i in range(n):
+            c = np.float64(cs[0, i])
+            s = np.float64(cs[1, i])
+            out[0, i] = q[0, i] + (sx * np.float64(z[0, i]) + d0 * c - d1 * s)
+            out[1, i] = q[1, i] + (sy * np.float64(z[1, i]) + d1 * c + d0 * s)
+            y = q[2, i] + (st * np.float64(z[2, i]) + d2)
+            out[2, i] = y - _TWO_PI * np.rint(y * inv)
+
+    @_sig("int64[::1](float64[::1], uint64, int64)")
+    def sorted_search_rng(c: F64_1D, key: np.uint64, n: int) -> I64_1D:
+        """:func:`sorted_search` of the stream's first ``n + 1`` exponentials."""
+        e = np.empty(n + 1)
+        exponentials_into(key, e)
+        return sorted_search(c, e)
+
+    def _more_passes_rng(w: NDArray, sel: I64_1D, key: np.uint64, k: int) -> I64_1D:
+        m = sel.shape[0] + 1
+        e = np.empty(k * m)
+        exponentials_into(key, e)
+        return more_passes(w, sel, e.reshape((k, m)))
+
+    more_passes_rng = _nb.njit(
+        ["int64[::1](float32[::1], int64[::1], uint64, int64)",
+         "int64[::1](float64[::1], int64[::1], uint64, int64)"],
+        cache=_CACHE, nogil=True, error_model="numpy",
+    )(_more_passes_rng)
+    more_passes_rng.__doc__ = """:func:`more_passes` with ``e`` ``(k, n + 1)`` = the stream's first
+    ``k·(n + 1)`` exponentials of ``key`` (row-major)."""
+
     # ------------------------------------------------------------------ KLD
 
     @_sig(
@@ -513,12 +666,84 @@ if ENABLED:
                 return i + 1
         return nmax
 
+    # ------------------------------------------------- one fused correction
+
+    @_sig(
+        "Tuple((float64, float64, int64))(float64[:, ::1], float32[:, ::1], float32[::1], "
+        "boolean, float32[::1], int64, float32[::1], uint64[::1], int64, float64, boolean, "
+        "float64[:, ::1], int64[::1], int64[::1], int64, int64[::1], float64[::1], "
+        "float32[::1], float64[:, ::1])"
+    )
+    def correct(q: F64_2D, gk: F32_2D, gs: F32_1D, has_ref: bool, table: F32_1D, stride: int,
+                z: F32_1D, keys: NDArray[np.uint64], k_more: int, ess_min: float, kld: bool,
+                kf: F64_2D, kcoef: I64_1D, ktable: I64_1D, kt0: int, kmax: I64_1D,
+                out: F64_1D, cs: F32_1D, stats: F64_2D) -> tuple[float, float, int]:
+        """One correction of particle rows ``q`` ``(3, N)``: weigh, resample, summarise.
+
+        :func:`weights_fused` with its arrays packed: ``gk`` ``(4, K)`` =
+        ``bx, by, nhiv, gain``; ``gs`` ``(8,)`` = ``rx, ry, scale, ox, oy, hx,
+        hy, floor``; ``z`` the values. If the total weight is ``> 0`` and the
+        ESS fraction ``(Σw)²/(N·Σw²)`` is ``>= ess_min``: the roulette wheel
+        from the exponentials of ``keys[0]`` (:func:`sorted_search_rng`),
+        then either ``k_more`` further passes from ``keys[1]``
+        (:func:`more_passes_rng`) or, if ``kld``, KLD-sampling with the
+        permutation of ``keys[1]`` (:func:`permutation`, :func:`kld_stop`
+        with ``kf`` = (scale, offset) rows, ``kcoef``, ``ktable``, ``kmax``
+        and ``kt0`` the table time offset), then :func:`gather` and
+        :func:`summary`. (Few, mostly array arguments: the dispatcher's
+        per-argument cost, ~0.2 µs for a numpy scalar, added up to more than
+        the resampling.)
+
+        Returns ``(total, ess, m)``, ``m`` the new set's size (0: not
+        resampled — total not ``> 0`` or ESS below ``ess_min``). Writes the
+        new rows ``(3, m)`` row-major into ``out[:3m]``, their cos/sin rows
+        ``(2, m)`` into ``cs[:2m]`` and ``stats`` ``(5, 3)`` = mean,
+        covariance (3 rows), spread. (Outputs from the caller: see
+        :func:`motion_into`.)
+        """
+        n = q.shape[1]
+        w, c = weights_fused(q, gk[0], gk[1], z, gk[2], has_ref, gs[0], gs[1], table, gs[2],
+                             gs[3], gs[4], gs[5], gs[6], stride, gk[3], gs[7])
+        total = c[n - 1]
+        ss = 0.0
+        for i in range(n):
+            wi = np.float64(w[i])
+            ss += wi * wi
+        ess = total * total / (n * ss) if ss > 0.0 else 0.0
+        if not (total > 0.0 and ess >= ess_min):
+            return total, ess, 0
+        if kld:
+            idx = sorted_search_rng(c, keys[0], kmax.shape[0])
+            order = permutation(keys[1], kmax.shape[0])
+            stop = kld_stop(q, idx, order, kf[0], kf[1], kcoef, ktable, kt0, kmax)
+            sel = np.empty(stop, dtype=np.int64)
+            for i in range(stop):
+                sel[i] = idx[order[i]]
+        else:
+            sel = sorted_search_rng(c, keys[0], n)
+            if k_more > 0:
+                sel = more_passes_rng(w, sel, keys[1], k_more)
+        m = sel.shape[0]
+        rows_out = out[: 3 * m].reshape((3, m))
+        for i in range(m):
+            j = sel[i]
+            rows_out[0, i] = q[0, j]
+            rows_out[1, i] = q[1, j]
+            rows_out[2, i] = q[2, j]
+        mean, cov, spread = summary(rows_out, cs[: 2 * m].reshape((2, m)))
+        for j in range(3):
+            stats[0, j] = mean[j]
+            stats[1, j] = cov[0, j]
+            stats[2, j] = cov[1, j]
+            stats[3, j] = cov[2, j]
+            stats[4, j] = spread[j]
+        return total, ess, m
+
     def warmup() -> None:
         """Run every kernel once on a tiny input (loads the cache; no-op cost after)."""
         q = np.zeros((3, 1))
         z32 = np.zeros((3, 1), dtype=np.float32)
         cs = np.ones((2, 1), dtype=np.float32)
-        motion(q, z32, cs, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         one = np.ones(1, dtype=np.float32)
         f1 = np.float32(1.0)
         e = np.empty((1, 1), dtype=np.float32)
@@ -534,11 +759,27 @@ if ENABLED:
         more_passes(one, sel, np.ones((1, 2)))
         more_passes(c, sel, np.ones((1, 2)))
         kld_stop(q, sel, sel, c.repeat(3), c.repeat(3), sel.repeat(3), sel + (1 << 62), 0, sel)
+        key = np.uint64(1)
+        sorted_search_rng(c, key, 1)
+        more_passes_rng(one, sel, key, 1)
+        more_passes_rng(c, sel, key, 1)
+        permutation(key, 2)
+        ki = np.zeros(1, dtype=np.int64)
+        keys = np.ones(2, dtype=np.uint64)
+        uniforms_into(keys, one)
+        correct(q, np.ones((4, 1), dtype=np.float32), np.ones(8, dtype=np.float32), False, one,
+                1, one, keys, 0, 0.0, False, np.ones((2, 3)), sel.repeat(3), ki, 0, ki,
+                np.empty(3), np.empty(2, dtype=np.float32), np.empty((5, 3)))
+        motion_into(q, cs, keys, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, z32, np.empty((3, 1)))
 
 else:
-    motion = weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
+    weight_exponents = weights_cumsum = weights_fused = None  # type: ignore[assignment]
     cos_sin = summary = None  # type: ignore[assignment]
     gather = sorted_search = more_passes = kld_stop = None  # type: ignore[assignment]
+    exponentials_into = normals_into = permutation = None  # type: ignore[assignment]
+    uniforms_into = None  # type: ignore[assignment]
+    sorted_search_rng = more_passes_rng = correct = None  # type: ignore[assignment]
+    motion_into = None  # type: ignore[assignment]
 
     def warmup() -> None:
         """No kernels (numpy path): nothing to warm up."""
