@@ -55,6 +55,7 @@ class BenchConfig:
     scaling_teams: tuple[int, ...] = SCALING_TEAMS
     ci: str = "wilson"
     skipped: list[str] = field(default_factory=list)
+    per_seed_batches: bool = False  # one batch per generated world (no multi-map batches)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -75,6 +76,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--quick", action="store_true",
                     help="a small run for tests (one family, 2 seeds, 3 strategies, <= 60 s)")
     ap.add_argument("--max-ticks", type=int, default=0, help="cap every mission (0: max_time)")
+    ap.add_argument("--per-seed-batches", action="store_true",
+                    help="one batch per generated world instead of one per family and team "
+                    "size (slower; pf localization always runs per seed)")
     ap.add_argument("--scaling-family", default="open")
     ap.add_argument("--scaling-seeds", type=int, default=3, help="0 disables the scaling study")
     ap.add_argument("--scaling-strategies", default="lawnmower,frontier,enn")
@@ -97,7 +101,8 @@ def resolve(args: argparse.Namespace) -> BenchConfig:
     cfg = BenchConfig(seeds=args.seeds, localization=args.localization,
                       detector=args.detector, workers=max(1, args.workers),
                       max_ticks=args.max_ticks, scaling_family=args.scaling_family,
-                      scaling_seeds=args.scaling_seeds, ci=args.ci, scenarios=args.scenarios)
+                      scaling_seeds=args.scaling_seeds, ci=args.ci, scenarios=args.scenarios,
+                      per_seed_batches=args.per_seed_batches)
     fams = _split(args.families)
     cfg.families = fams if fams or args.scenarios else list(FAMILIES)
     strategies = _split(args.strategies) or list(registry.names())
@@ -138,21 +143,50 @@ def resolve(args: argparse.Namespace) -> BenchConfig:
     return cfg
 
 
+def team_groups(family: str, seeds: list[int]) -> list[tuple[int, ...]]:
+    """``seeds`` of a generated family grouped by team size (a multi-map batch needs one
+    team), each group in seed order, groups by their first seed."""
+    from msl_sim.scenario.generate import generate_scenario
+
+    by_team: dict[int, list[int]] = {}
+    for s in seeds:
+        by_team.setdefault(generate_scenario(family, s).robots.search_agents, []).append(s)
+    return sorted((tuple(v) for v in by_team.values()), key=lambda g: g[0])
+
+
 def jobs(cfg: BenchConfig) -> list[Job]:
-    """Every batch of the run, the costliest (largest families) first."""
+    """Every batch of the run, the costliest first.
+
+    A generated family's seeds run as multi-map batches, one per team size (every
+    strategy drives one world per seed), unless ``per_seed_batches`` or particle-filter
+    localization asks for one batch per world.
+    """
     common = {"localization": cfg.localization, "detector": cfg.detector,
               "max_ticks": cfg.max_ticks}
-    out = [Job(tuple(cfg.strategies), family=f, seed=s, **common)
-           for f in cfg.families for s in range(cfg.seeds)]
+    multi = not cfg.per_seed_batches and cfg.localization == "perfect"
+
+    def family_jobs(family: str, seeds: list[int], **kw: Any) -> list[Job]:
+        strategies = kw.pop("strategies")
+        if not multi:
+            return [Job(strategies, family=family, seed=s, **kw, **common) for s in seeds]
+        teams = team_groups(family, seeds) if kw.get("n_search") is None else [tuple(seeds)]
+        return [Job(strategies, family=family, seed=g[0], seeds=g, **kw, **common)
+                for g in teams]
+
+    out = [j for f in cfg.families
+           for j in family_jobs(f, list(range(cfg.seeds)), strategies=tuple(cfg.strategies))]
     for path in cfg.scenarios:
         out += [Job((st,), path=path, seed=0, n_worlds=cfg.seeds, **common)
                 for st in cfg.strategies]
     if cfg.scaling_seeds and cfg.scaling_strategies:
-        out += [Job(tuple(cfg.scaling_strategies), family=cfg.scaling_family, seed=s,
-                    n_search=n, study="scaling", **common)
-                for s in range(cfg.scaling_seeds) for n in cfg.scaling_teams]
+        out += [j for n in cfg.scaling_teams
+                for j in family_jobs(cfg.scaling_family, list(range(cfg.scaling_seeds)),
+                                     strategies=tuple(cfg.scaling_strategies), n_search=n,
+                                     study="scaling")]
+    # the most missions first, then the largest families
     order = {"dead_space": 0, "rooms": 1, "warehouse": 2, "many_sources": 3}
-    return sorted(out, key=lambda j: (order.get(j.family, 5), -(j.n_search or 0)))
+    return sorted(out, key=lambda j: (-len(j.seeds), order.get(j.family, 5),
+                                      -(j.n_search or 0)))
 
 
 def execute(cfg: BenchConfig, todo: list[Job]) -> list[dict[str, Any]]:
@@ -165,7 +199,7 @@ def execute(cfg: BenchConfig, todo: list[Job]) -> list[dict[str, Any]]:
 
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    total = sum(len(j.strategies) * j.n_worlds for j in todo)
+    total = sum(len(j.strategies) * (len(j.seeds) or j.n_worlds) for j in todo)
     reports: list[dict[str, Any]] = []
     with tqdm(total=total, unit="mission", desc="msl-benchmark", file=sys.stderr) as bar, \
             (out / "reports.jsonl").open("w") as log:

@@ -4,6 +4,9 @@ A :class:`Job` is one :class:`~msl_agents.benchmark.runner.MissionBatch`:
 
 * a generated world (``family``, ``seed``): every strategy drives one world of
   the batch (the world differs per seed, so strategies share the batch);
+* several generated worlds (``family``, ``seeds``; a multi-map batch): every
+  strategy drives one world per seed, all in one batch (the seeds must have
+  the same team size); the simulator Generator is ``default_rng(seeds[0])``;
 * a scenario file (``path``): one strategy drives ``n_worlds`` worlds (seeds
   ``0 .. n_worlds − 1`` are the worlds of one batch on the same world);
 * the scaling study (``n_search`` set): the same world with another team size and,
@@ -29,6 +32,7 @@ class Job:
     strategies: tuple[str, ...]
     family: str = ""  # generated world: its family and generator seed
     seed: int = 0
+    seeds: tuple[int, ...] = ()  # multi-map batch: the family's seeds (seed = seeds[0])
     path: str = ""  # scenario file (then ``seed`` is the batch seed)
     n_worlds: int = 1  # worlds per strategy
     n_search: int | None = None  # override the team size (scaling study)
@@ -40,13 +44,22 @@ class Job:
 
     def label(self) -> str:
         """Short human-readable name (progress bar, errors)."""
-        what = f"{self.family}:{self.seed}" if self.family else self.path
+        if self.family:
+            what = f"{self.family}:{','.join(map(str, self.seeds))}" if self.seeds \
+                else f"{self.family}:{self.seed}"
+        else:
+            what = self.path
         team = f" n={self.n_search}" if self.n_search else ""
         return f"{self.study} {what}{team}"
 
 
 def load(job: Job) -> Any:
-    """The job's :class:`msl_sim.scenario.Scenario` (generated or read, team size applied)."""
+    """The job's :class:`msl_sim.scenario.Scenario` (generated or read, team size applied),
+    or the list of them of a multi-map job."""
+    if job.seeds:
+        from dataclasses import replace as _replace
+
+        return [load(_replace(job, seeds=(), seed=s)) for s in job.seeds]
     if job.family:
         from msl_sim.scenario.generate import generate_scenario
 
@@ -71,21 +84,27 @@ def run_job(job: Job) -> list[dict[str, Any]]:
     """Run one batch; returns one report dict per mission with the job's labels added."""
     t0, c0 = time.perf_counter(), time.process_time()
     scn = load(job)
-    groups = [(s, job.n_worlds, job.strategy_kwargs.get(s, {})) for s in job.strategies]
-    batch = MissionBatch(scn, groups, job.seed, job.localization, job.detector, job.max_ticks)
+    n = len(job.seeds) if job.seeds else job.n_worlds
+    groups = [(s, n, job.strategy_kwargs.get(s, {})) for s in job.strategies]
+    seed = job.seeds[0] if job.seeds else job.seed
+    batch = MissionBatch(scn, groups, seed, job.localization, job.detector, job.max_ticks)
     reports = batch.run()
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     out = []
     for rep in reports:
         w = rep["world_index"] - next(int(g.worlds[0]) for g in batch.groups
                                       if g.name == rep["strategy"])
+        if job.seeds:
+            mission_seed = job.seeds[w]
+        else:
+            mission_seed = int(w) if job.n_worlds > 1 else job.seed
         rep.update({
             "family": job.family or scn.name, "study": job.study,
-            "mission_seed": int(w) if job.n_worlds > 1 else job.seed,
-            "batch_seed": job.seed, "localization": job.localization,
+            "mission_seed": mission_seed, "batch_seed": seed,
+            "batch_seeds": list(job.seeds) or [seed], "localization": job.localization,
             "detector": job.detector, "batch_wall_s": wall, "batch_cpu_s": cpu,
             "batch_size": len(reports), "batch_ticks": batch.tick,
-            "confirm_radius": scn.mission.confirm_radius,
+            "confirm_radius": batch.scn.mission.confirm_radius,
         })
         out.append(rep)
     return out

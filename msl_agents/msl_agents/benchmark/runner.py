@@ -30,6 +30,18 @@ and the simulator Generator ``default_rng(seed)`` (:func:`run_mission`) the
 draws are exactly the simulator node's, so the report reproduces the ROS
 graph's. Worlds of a larger batch share one Generator: each is a valid
 independent mission, reproducible by re-running the same batch.
+
+*Multi-map batches.* ``scenario`` may also be a list of ``k`` scenarios (the
+seeds of one generated family, say): every group then drives ``k`` worlds and
+its world ``i`` is ``scenarios[i]`` — its own map, sources, beacons, current,
+start poses, mission length and referee — so one strategy call per tick serves
+``k`` maps (``msl_sim.batch.BatchSim`` with one World per world; the
+strategies get one GridMap per world in ``SearchEnv.grid``). The scenarios
+must share the team (robot names), dt, the robots' limits, the sensors and
+the confirm radius. Maps of different sizes are padded to the largest with
+obstacle cells at the top and right (origin (0, 0) everywhere), so the
+coverage copies are ``(W, R, rows_p, cols_p)``. Particle-filter localization
+needs one map per batch.
 """
 
 from __future__ import annotations
@@ -95,7 +107,9 @@ class MissionBatch:
     """One batch of missions on one scenario (see the module docstring).
 
     Args:
-        scenario: a validated :class:`msl_sim.scenario.Scenario`.
+        scenario: a validated :class:`msl_sim.scenario.Scenario`, or a list of ``k``
+            of them (a multi-map batch: every group has ``k`` worlds, world ``i`` of a
+            group is ``scenario[i]``; see the module docstring).
         groups: ``(strategy name, number of worlds, constructor kwargs)`` per group.
         seed: mission seed: the simulator Generator is ``default_rng(seed)``, the
             agents' ``default_rng([seed, stream])``.
@@ -117,26 +131,49 @@ class MissionBatch:
 
         if localization not in ("perfect", "pf"):
             raise ValueError(f"localization must be 'perfect' or 'pf', got {localization!r}")
-        self.scn = scenario
+        multi = isinstance(scenario, list | tuple)
+        scns = list(scenario) if multi else [scenario]
+        if not scns:
+            raise ValueError("need at least one scenario")
+        self.multimap = multi
+        self.scn = scns[0]  # the shared parameters (team, dt, limits, sensors)
         self.seed = int(seed)
         self.localization = localization
         self.mdp_order = mdp_order
-        self.world = World(scenario)
-        self.names = scenario.robot_names()
-        self.n_search = scenario.robots.search_agents
-        self.mdp = scenario.robots.mdp_agent
         self.W = sum(n for _, n, _ in groups)
+        if multi:
+            _check_compatible(scns)
+            if any(n != len(scns) for _, n, _ in groups):
+                raise ValueError(f"a multi-map batch of {len(scns)} scenarios needs "
+                                 f"{len(scns)} worlds in every group, got "
+                                 f"{[n for _, n, _ in groups]}")
+            if localization == "pf":
+                raise ValueError("particle-filter localization needs one map per batch")
+            distinct = [World(s) for s in scns]
+            #: The scenario and World of every world of the batch (group-major order).
+            self.scns = scns * len(groups)
+            self.worlds = distinct * len(groups)
+            self.world = distinct[0]
+        else:
+            self.world = World(scenario)
+            self.scns, self.worlds = [scenario] * self.W, [self.world] * self.W
+        self.names = self.scn.robot_names()
+        self.n_search = self.scn.robots.search_agents
+        self.mdp = self.scn.robots.mdp_agent
         self.R = len(self.names)
-        self.sim = BatchSim(self.world, self.W, self.R, np.random.default_rng(self.seed))
-        self.dt = scenario.mission.dt
+        self.sim = BatchSim(self.worlds if multi else self.world, self.W, self.R,
+                            np.random.default_rng(self.seed))
+        self.dt = self.scn.mission.dt
         self.max_ticks = int(max_ticks)
-        m = scenario.mission
-        self.referees = [Referee(self.world, list(self.names), m.confirm_radius,
-                                 m.coverage_goal, m.max_time) for _ in range(self.W)]
+        self.referees = [Referee(wd, list(self.names), s.mission.confirm_radius,
+                                 s.mission.coverage_goal, s.mission.max_time)
+                         for s, wd in zip(self.scns, self.worlds, strict=True)]
+        #: (W or 1, rows_p, cols_p) obstacle grids, padded to the largest map (multi-map)
+        self._obstacles = padded_obstacles(self.worlds) if multi else self.world.grid[None]
         self.env = self._env()
         self.groups = self._groups(groups, detector)
-        self.cov = TeamCoverage(self.world.grid, self.W, self.n_search,
-                                C.COVERAGE_LAG_S, C.COVERAGE_PERIOD_S)
+        self.cov = TeamCoverage(self._obstacles if multi else self.world.grid, self.W,
+                                self.n_search, C.COVERAGE_LAG_S, C.COVERAGE_PERIOD_S)
         Q = StampedEvents
         self.reports: Q[tuple[int, Detection]] = Q(C.REPORT_LAG_S)  # the simulator's
         self.poses: Q[tuple] = Q(C.REPORT_LAG_S)  # pose estimates, scored once due (as msl-sim)
@@ -147,7 +184,7 @@ class MissionBatch:
 
         self.known: list[list[tuple[float, float]]] = [[] for _ in range(self.W)]
         self.declared: list[list[tuple[float, float, float, str]]] = [[] for _ in range(self.W)]
-        self.cores = [self._mdp_core() for _ in range(self.W)] if self.mdp else []
+        self.cores = [self._mdp_core(w) for w in range(self.W)] if self.mdp else []
         self._verifying = hasattr(MdpAgentCore, "receive_report")
         self._new_reports: list[tuple[float, tuple[int, Detection]]] = []
         self._ray_angles32 = np.asarray(self.world.ray_angles, np.float32).astype(np.float64)
@@ -166,8 +203,16 @@ class MissionBatch:
         limits = RobotLimits(w.thrust1, w.thrust2, w.max_omega, w.dt, w.radius)
         rays = RaySpec(np.asarray(w.ray_angles, np.float32).astype(np.float64),
                        float(np.float32(w.ray_length)), float(np.float32(s.sensors.noise_std)))
-        return SearchEnv(w.grid_map, limits, rays, 1, self.n_search,
+        grid = tuple(wd.grid_map for wd in self.worlds) if self.multimap else w.grid_map
+        return SearchEnv(grid, limits, rays, self.W, self.n_search,
                          tuple(range(self.n_search)), self.n_search)
+
+    def _group_env(self, worlds: np.ndarray) -> SearchEnv:
+        """The SearchEnv of the group driving ``worlds`` (its maps when multi-map)."""
+        env = self.env._replace(n_worlds=len(worlds))
+        if self.multimap:
+            env = env._replace(grid=tuple(self.env.grid[int(w)] for w in worlds))
+        return env
 
     def _groups(self, groups: list[tuple[str, int, dict]], detector: str | Any) -> list[Group]:
         """One strategy instance per group; one detector for the whole batch (detectors
@@ -176,22 +221,21 @@ class MissionBatch:
         out, w0 = [], 0
         for name, n, kw in groups:
             strat = registry.make(name, **(kw or {}))
-            strat.reset(self.env._replace(n_worlds=n),
+            strat.reset(self._group_env(np.arange(w0, w0 + n)),
                         np.random.default_rng([self.seed, STRATEGY_STREAM]))
             out.append(Group(name, strat, np.arange(w0, w0 + n)))
             w0 += n
         self.detector: SourceDetector = make_detector(detector, self.scn.mission.confirm_radius) \
             if isinstance(detector, str) else detector()
-        self.detector.reset(self.env._replace(n_worlds=self.W),
-                            np.random.default_rng([self.seed, DETECTOR_STREAM]))
+        self.detector.reset(self.env, np.random.default_rng([self.seed, DETECTOR_STREAM]))
         return out
 
-    def _mdp_core(self) -> MdpAgentCore:
-        s = self.scn
+    def _mdp_core(self, w: int = 0) -> MdpAgentCore:
+        s = self.scns[w]
         core = MdpAgentCore(AgentConfig(confirm_radius=s.mission.confirm_radius,
                                         thrust1=s.robots.thrust1, turn_step=s.robots.turn_step,
                                         dt=s.mission.dt, order=self.mdp_order))
-        core.set_map(self.world.grid_map)
+        core.set_map(self.worlds[w].grid_map)
         return core
 
     def _localization(self) -> Any:
@@ -275,11 +319,20 @@ class MissionBatch:
         pts = np.empty((*ang.shape[:-1], ang.shape[-1] + 1, 2))  # (W, S, K+1, 2)
         pts[..., 0, :] = p[..., :2]
         pts[..., 1:, :] = p[..., None, :2] + rays.length * cs  # the rays' end points
-        cr = w.cell_of(pts)
-        on = (cr[..., 0] >= 0) & w.free_mask[np.maximum(cr[..., 1], 0), np.maximum(cr[..., 0], 0)]
+        if self.multimap:  # the padded per-world maps (points off every map: -1)
+            cr = _padded_cells(pts, w.resolution, self._obstacles.shape[1:])
+            wi = np.arange(pts.shape[0])[:, None, None]
+            on = (cr[..., 0] >= 0) & ~self._obstacles[wi, np.maximum(cr[..., 1], 0),
+                                                      np.maximum(cr[..., 0], 0)]
+            cols = self._obstacles.shape[2]
+        else:
+            cr = w.cell_of(pts)
+            on = (cr[..., 0] >= 0) & w.free_mask[np.maximum(cr[..., 1], 0),
+                                                 np.maximum(cr[..., 0], 0)]
+            cols = w.cols
         valid = on & active[..., None]
         valid[..., 1:] &= ~obstacle
-        self.cov.mark(cr[..., 1] * w.cols + cr[..., 0], valid)
+        self.cov.mark(cr[..., 1] * cols + cr[..., 0], valid)
 
     def _mdp_step(self, t: float, grad: Any, pose: np.ndarray, cmd: np.ndarray) -> None:
         """Every world's MDP agent answers its pose stamped ``t`` (reports after their lag).
@@ -358,7 +411,7 @@ class MissionBatch:
         self.path_len += np.where(self.done, 0.0, step[:, : self.n_search].sum(axis=1))
         self.tick += 1
         t1 = stamp_s(self.tick, self.dt)
-        cells = self.world.cell_of(self.sim.pose[..., :2])  # (W, R, 2), once for all worlds
+        cells = self._cells(self.sim.pose[..., :2])  # (W, R, 2), once for all worlds
         for w in np.flatnonzero(~self.done):
             ref = self.referees[w]
             ref.observe_tick(self.tick, t1, self.sim.pose[w], cells[w])
@@ -368,6 +421,17 @@ class MissionBatch:
                 ref.termination = Termination.TIMEOUT
             if ref.termination is not None:
                 self.done[w] = True
+
+    def _cells(self, xy: np.ndarray) -> np.ndarray:
+        """(W, R, 2) (col, row) of points (W, R, 2) m in each world's own map (-1 off it)."""
+        if not self.multimap:
+            return self.world.cell_of(xy)
+        cr = _padded_cells(xy, self.world.resolution, self._obstacles.shape[1:])
+        if not hasattr(self, "_shape_w"):
+            self._shape_w = np.array([[wd.cols, wd.rows] for wd in self.worlds])[:, None, :]
+        off = np.any(cr >= self._shape_w, axis=-1)  # in another map's padding
+        cr[off] = -1
+        return cr
 
     # ------------------------------------------------------------ run
     def run(self, progress: Any = None) -> list[dict[str, Any]]:
@@ -387,17 +451,62 @@ class MissionBatch:
     def _report(self, w: int, g: Group, wall: float) -> dict[str, Any]:
         from msl_sim.scenario.bounds import coverage_time, swath
 
-        ref = self.referees[w]
-        rep = ref.report(self.scn.name, self.seed, wall, extra={
+        ref, scn = self.referees[w], self.scns[w]
+        rep = ref.report(scn.name, self.seed, wall, extra={
             "mode": "headless", "perfect_localization": self.localization == "perfect",
             "robots": list(self.names), "lost_robots": [], "late_messages": 0,
             "strategy": g.name, "world_index": int(w), "batch_worlds": self.W,
             "n_search": self.n_search, "path_length_m": float(self.path_len[w]),
             "declared": [{"x": x, "y": y, "t": t, "robot": r} for x, y, t, r in self.declared[w]],
-            "t_cov_s": coverage_time(self.scn), "swath_m": swath(self.scn),
-            "max_time_s": self.scn.mission.max_time, **g.label,
+            "t_cov_s": coverage_time(scn), "swath_m": swath(scn),
+            "max_time_s": scn.mission.max_time, **g.label,
         })
         return rep
+
+
+def _check_compatible(scns: list[Any]) -> None:
+    """Raise ValueError naming the first field in which the scenarios of a multi-map
+    batch differ where the runner needs them equal (team, dt, confirm radius, limits)."""
+    first = scns[0]
+    fields = {
+        "robots (names)": lambda s: tuple(s.robot_names()),
+        "mission.dt": lambda s: s.mission.dt,
+        "mission.confirm_radius": lambda s: s.mission.confirm_radius,
+        "robots.thrust1": lambda s: s.robots.thrust1,
+        "robots.turn_step": lambda s: s.robots.turn_step,
+        "world.resolution": lambda s: s.world.resolution,
+        "sensors": lambda s: s.sensors,
+    }
+    for name, get in fields.items():
+        for s in scns[1:]:
+            if get(s) != get(first):
+                raise ValueError(f"multi-map batch: {name} differs between {first.name!r} "
+                                 f"and {s.name!r}")
+
+
+def padded_obstacles(worlds: list[Any]) -> np.ndarray:
+    """(W, rows_p, cols_p) bool obstacle grids of ``worlds``, each padded to the largest
+    rows and cols with obstacle cells at the top (north) and right (east)."""
+    rows = max(wd.rows for wd in worlds)
+    cols = max(wd.cols for wd in worlds)
+    out = np.ones((len(worlds), rows, cols), dtype=bool)
+    for i, wd in enumerate(worlds):
+        out[i, : wd.rows, : wd.cols] = wd.grid
+    return out
+
+
+def _padded_cells(xy: np.ndarray, res: float, shape: tuple[int, ...]) -> np.ndarray:
+    """(..., 2) int64 (col, row) of points (..., 2) m on a padded map of ``shape`` (rows,
+    cols) with origin (0, 0); both -1 off it or NaN (like ``World.cell_of``)."""
+    rows, cols = shape
+    with np.errstate(invalid="ignore"):
+        cr = np.floor(xy / res)
+    inside = ((xy[..., 0] >= 0.0) & (xy[..., 0] < cols * res)
+              & (xy[..., 1] >= 0.0) & (xy[..., 1] < rows * res))
+    out = np.where(inside[..., None], cr, -1.0).astype(np.int64)
+    np.minimum(out[..., 0], cols - 1, out=out[..., 0])
+    np.minimum(out[..., 1], rows - 1, out=out[..., 1])
+    return out
 
 
 def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "perfect",

@@ -74,9 +74,15 @@ class TeamCoverage:
 
     def __init__(self, obstacles: np.ndarray, n_worlds: int, n_robots: int,
                  lag_s: float, period_s: float) -> None:
+        """``obstacles`` (rows, cols) bool shared by every world, or (W, rows, cols) one
+        map per world (padded to one shape); ``lag_s``, ``period_s`` in s."""
         base = np.where(np.asarray(obstacles, dtype=bool), OBSTACLE, UNVISITED).astype(np.int8)
-        self.copies = np.broadcast_to(base, (n_worlds, n_robots, *base.shape)).copy()
-        self.rows, self.cols = base.shape
+        if base.ndim == 3:  # one (padded) map per world
+            if base.shape[0] != n_worlds:
+                raise ValueError(f"obstacles of {base.shape[0]} worlds for {n_worlds} worlds")
+            base = base[:, None]
+        self.copies = np.broadcast_to(base, (n_worlds, n_robots, *base.shape[-2:])).copy()
+        self.rows, self.cols = base.shape[-2:]
         self.lag_s = lag_s
         self.period_s = period_s
         self.last_pub = np.full((n_worlds, n_robots), -math.inf)
