@@ -1,0 +1,359 @@
+"""Several :class:`~msl_sim.world.World` maps padded to one shape, queried in one numpy call.
+
+Pure numpy, no rclpy. A :class:`WorldStack` holds W worlds (the same World
+object may repeat) whose maps differ; :class:`~msl_sim.batch.BatchSim` uses it
+when it batches worlds of different maps. Every query takes points of shape
+(W, ..., 2) — the first axis is the world — and answers for world w with
+``worlds[w]``'s map and sources, without a Python loop over the worlds.
+
+Padding convention (docs: /work/coord/TEAM.md, "Multi-map batching"): every map
+is padded to (rows_p, cols_p) = (max rows, max cols) over the stack, with
+obstacle rows added at the TOP (north, higher row indices) and obstacle
+columns at the RIGHT (east, higher col indices). The origin stays (0, 0), so a
+point's cell (col, row) is the same in the original and the padded map; every
+point off its own map but inside the padded extent lies in an obstacle. Hence
+:meth:`is_free` and :meth:`segment_blocked` equal ``worlds[w].is_free`` /
+``worlds[w].segment_blocked`` for points on world w's own map, and say "not
+free" / "blocked" where the World would say "off the map";
+:meth:`concentration` equals ``worlds[w].concentration`` everywhere
+(bit-identical: the same operations in the same source order; padded source
+slots have intensity 0 and add exactly 0).
+
+The M distinct maps (equal grids count once) are stacked as ``grids`` (M,
+rows_p, cols_p) with ``map_index`` (W,) the map of each world.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from msl_sim.world import World
+
+_EUCLID = ("gaussian", "inverse_square", "exponential")
+_GEODESIC = "geodesic"
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def _per_world(v: np.ndarray, ndim: int) -> np.ndarray:
+    """(W, ...) per-world values reshaped to broadcast against (W, ...) with ``ndim`` axes."""
+    return v.reshape(v.shape[:1] + (1,) * (ndim - 1) + v.shape[1:])
+
+
+class WorldStack:
+    """W worlds of possibly different maps, padded to one grid shape.
+
+    Parameters
+    ----------
+    worlds : W >= 1 :class:`World` objects, all of the same resolution.
+
+    Attributes
+    ----------
+    worlds : tuple of the W worlds
+    resolution : float, m per cell (shared)
+    rows_p, cols_p : int, padded grid shape
+    grids : (M, rows_p, cols_p) bool, True = obstacle (padded cells are obstacles)
+    map_index : (W,) int64, index into ``grids`` of each world's map
+    world_index : (W,) int64, index of each world's World object among the distinct ones
+    rows, cols : (W,) int64, each world's own grid shape
+    n_sources : (W,) int64; s_max : int = max(n_sources)
+    source_mask : (W, s_max) bool, True for a real source slot (False = padding)
+    source_xy : (W, s_max, 2) m (padding: 0); source_intensity : (W, s_max) (padding: 0)
+    source_spread : (W, s_max) m (padding: 1)
+    n_beacons : (W,) int64; b_max : int
+    beacon_xy : (W, b_max, 2) m, NaN in padded slots
+    beacon_mask : (W, b_max) bool, True for a real beacon
+    current_dir : (W, 2) unit flow direction of each world
+    """
+
+    def __init__(self, worlds: Sequence[World]) -> None:
+        worlds = tuple(worlds)
+        if not worlds:
+            raise ValueError("a WorldStack needs at least one world")
+        res = worlds[0].resolution
+        for wd in worlds[1:]:
+            if wd.resolution != res:
+                raise ValueError(f"worlds differ in resolution: {res} vs {wd.resolution}")
+        self.worlds: tuple[World, ...] = worlds
+        self.n_worlds: int = len(worlds)
+        self.resolution: float = float(res)
+        W = self.n_worlds
+
+        # distinct World objects (for per-world tables) and distinct maps (for the grids)
+        uniq: dict[int, int] = {}
+        self.unique_worlds: list[World] = []
+        widx = np.empty(W, dtype=np.int64)
+        for w, wd in enumerate(worlds):
+            if id(wd) not in uniq:
+                uniq[id(wd)] = len(self.unique_worlds)
+                self.unique_worlds.append(wd)
+            widx[w] = uniq[id(wd)]
+        self.world_index: np.ndarray = _readonly(widx)
+
+        self.rows: np.ndarray = _readonly(np.array([wd.rows for wd in worlds], dtype=np.int64))
+        self.cols: np.ndarray = _readonly(np.array([wd.cols for wd in worlds], dtype=np.int64))
+        self.rows_p: int = int(self.rows.max())
+        self.cols_p: int = int(self.cols.max())
+        self.width_p: float = self.cols_p * self.resolution
+        self.height_p: float = self.rows_p * self.resolution
+        maps: dict[tuple[tuple[int, int], bytes], int] = {}
+        grids: list[np.ndarray] = []
+        midx = np.empty(W, dtype=np.int64)
+        for w, wd in enumerate(worlds):
+            key = (wd.grid.shape, np.packbits(wd.grid).tobytes())
+            if key not in maps:
+                maps[key] = len(grids)
+                grids.append(self.pad(wd.grid, True))
+            midx[w] = maps[key]
+        self.grids: np.ndarray = _readonly(np.stack(grids))
+        self.map_index: np.ndarray = _readonly(midx)
+        self._cell_top = _readonly(np.array([self.cols_p - 1, self.rows_p - 1], dtype=np.int64))
+        # flat free / obstacle lookups: cell (c, r) of world w is [offset[w] + r * cols_p + c]
+        self._free_flat = _readonly(~self.grids.reshape(-1))
+        self._grid_flat = _readonly(self.grids.reshape(-1))
+        self._offset = _readonly(midx * (self.rows_p * self.cols_p))
+        # x / res and cols * res are exact when res is a power of two: then a point below
+        # its own map's width never lands in a padded column (else cell_of corrects it)
+        self._exact_cells = math.frexp(self.resolution)[0] == 0.5
+        self._width = _readonly(self.cols * self.resolution)
+        self._height = _readonly(self.rows * self.resolution)
+
+        # sources, padded to s_max slots
+        self.n_sources: np.ndarray = _readonly(
+            np.array([wd.n_sources for wd in worlds], dtype=np.int64))
+        self.s_max: int = int(self.n_sources.max())
+        S = self.s_max
+        sxy = np.zeros((W, S, 2))
+        sint = np.zeros((W, S))
+        sspr = np.ones((W, S))
+        prof = np.full((W, S), "gaussian", dtype=object)
+        for w, wd in enumerate(worlds):
+            n = wd.n_sources
+            sxy[w, :n] = wd.source_xy
+            sint[w, :n] = wd.source_intensity
+            sspr[w, :n] = wd.source_spread
+            prof[w, :n] = wd.source_profile
+        self.source_mask: np.ndarray = _readonly(np.arange(S)[None, :] < self.n_sources[:, None])
+        self.source_xy: np.ndarray = _readonly(sxy)
+        self.source_intensity: np.ndarray = _readonly(sint)
+        self.source_spread: np.ndarray = _readonly(sspr)
+        #: (W, s_max) profile name of every slot (padding: "gaussian" with intensity 0)
+        self.source_profile: np.ndarray = _readonly(prof)
+        # per slot: the profiles present and the masks (W,) selecting them
+        self._slot_profiles: list[list[tuple[str, np.ndarray | None]]] = []
+        for s in range(S):
+            names = sorted(set(prof[:, s].tolist()))
+            if len(names) == 1:
+                self._slot_profiles.append([(names[0], None)])
+            else:
+                self._slot_profiles.append([(p, prof[:, s] == p) for p in names])
+        self._geo_tables: dict[int, np.ndarray] = {}  # slot -> (U, rows_p*cols_p, 4), lazily
+
+        # beacons, padded with NaN
+        self.n_beacons: np.ndarray = _readonly(
+            np.array([wd.beacon_xy.shape[0] for wd in worlds], dtype=np.int64))
+        self.b_max: int = int(self.n_beacons.max())
+        bxy = np.full((W, self.b_max, 2), np.nan)
+        for w, wd in enumerate(worlds):
+            bxy[w, : wd.beacon_xy.shape[0]] = wd.beacon_xy
+        self.beacon_xy: np.ndarray = _readonly(bxy)
+        self.beacon_mask: np.ndarray = _readonly(
+            np.arange(self.b_max)[None, :] < self.n_beacons[:, None])
+        self.current_dir: np.ndarray = _readonly(np.stack([wd.current_dir for wd in worlds]))
+
+    # ------------------------------------------------------------------ padding
+
+    def pad(self, a: np.ndarray, fill: object) -> np.ndarray:
+        """A (rows, cols, ...) per-cell array padded to (rows_p, cols_p, ...) with ``fill``
+        at the top rows and right columns (the padding convention)."""
+        out = np.full((self.rows_p, self.cols_p, *a.shape[2:]), fill, dtype=a.dtype)
+        out[: a.shape[0], : a.shape[1]] = a
+        return out
+
+    # ------------------------------------------------------------------ geometry
+
+    def cell_of(self, xy: np.ndarray) -> np.ndarray:
+        """(W, ..., 2) points in m -> (W, ..., 2) int64 (col, row) in the padded grid;
+        both -1 outside the padded extent (or NaN). On world w's own map the cell is
+        exactly ``worlds[w].cell_of``'s; off it (inside the padded extent) it is a
+        padded obstacle cell."""
+        xy = np.asarray(xy, dtype=float)
+        x, y = xy[..., 0], xy[..., 1]
+        cr = np.floor(xy / self.resolution)
+        inside = (x >= 0.0) & (x < self.width_p) & (y >= 0.0) & (y < self.height_p)
+        cr = np.where(inside[..., None], cr, -1.0)
+        out = cr.astype(np.int64)
+        np.minimum(out[..., 0], self.cols_p - 1, out=out[..., 0])
+        np.minimum(out[..., 1], self.rows_p - 1, out=out[..., 1])
+        if not self._exact_cells:
+            # like World.cell_of: x just below the own width stays in the last own column,
+            # x at or beyond it goes to a padded column (only rounding can break this)
+            nd = x.ndim
+            for k, v, lim, n in ((0, x, self._width, self.cols), (1, y, self._height, self.rows)):
+                lim_b, n_b = _per_world(lim, nd), _per_world(n, nd)
+                own = v < lim_b
+                c = out[..., k]
+                fixed = np.where(own, np.minimum(c, n_b - 1), np.maximum(c, n_b))
+                out[..., k] = np.where(inside, fixed, -1)
+        return out
+
+    def is_free(self, xy: np.ndarray) -> np.ndarray:
+        """(W, ..., 2) -> (W, ...) bool; False outside world w's own map and in obstacles."""
+        cr = self.cell_of(xy)
+        ok = cr[..., 0] >= 0
+        flat = cr[..., 1] * self.cols_p + cr[..., 0]
+        flat += _per_world(self._offset, flat.ndim)
+        return ok & self._free_flat[np.where(ok, flat, 0)]
+
+    def segment_blocked(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Whether the segments p -> q (W, ..., 2) m touch an obstacle cell of world w's
+        padded map -> (W, ...) bool.
+
+        The same closed-cell test as :meth:`World.segment_blocked` (start point
+        excluded); parts of a segment in the padding count as obstacles, parts
+        outside the padded extent are not checked.
+        """
+        p = np.asarray(p, dtype=float)
+        q = np.asarray(q, dtype=float)
+        shape = np.broadcast_shapes(p.shape, q.shape)[:-1]
+        if len(shape) == 0 or shape[0] != self.n_worlds:
+            raise ValueError(f"points must have shape (W={self.n_worlds}, ..., 2), got {shape}")
+        offset = np.broadcast_to(_per_world(self._offset, len(shape)), shape).reshape(-1)
+        p = np.broadcast_to(p, (*shape, 2)).reshape(-1, 2)
+        q = np.broadcast_to(q, (*shape, 2)).reshape(-1, 2)
+        res = self.resolution
+        good = np.all(np.isfinite(p) & np.isfinite(q), axis=1) & np.any(p != q, axis=1)
+        pp = np.where(good[:, None], p, 0.0)
+        qq = np.where(good[:, None], q, 0.0)
+        lo = np.minimum(pp, qq)
+        hi = np.maximum(pp, qq)
+        top = self._cell_top
+        c_lo = np.minimum(np.maximum(np.floor(lo / res).astype(np.int64) - 1, 0), top)
+        c_hi = np.minimum(np.maximum(np.floor(hi / res).astype(np.int64), 0), top)
+        span = np.max(c_hi - c_lo, axis=0) + 1
+        cc = c_lo[:, 0, None, None] + np.arange(span[0])[None, :, None]  # (N, Kc, 1)
+        rr = c_lo[:, 1, None, None] + np.arange(span[1])[None, None, :]  # (N, 1, Kr)
+        inside = (cc <= c_hi[:, 0, None, None]) & (rr <= c_hi[:, 1, None, None])
+        flat = (offset[:, None, None] + np.minimum(rr, top[1]) * self.cols_p
+                + np.minimum(cc, top[0]))
+        occ = inside & self._grid_flat[flat]  # (N, Kc, Kr)
+        seg, kc, kr = np.nonzero(occ)
+        out = np.zeros(p.shape[0], dtype=bool)
+        if seg.size:
+            p0 = pp[seg]
+            dd = qq[seg] - p0
+            amin = np.stack([cc[seg, kc, 0], rr[seg, 0, kr]], axis=-1) * res
+            amax = amin + res
+            moving = dd != 0.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1 = (amin - p0) / dd
+                t2 = (amax - p0) / dd
+            in_slab = (p0 >= amin) & (p0 <= amax)
+            t_lo = np.where(moving, np.minimum(t1, t2), np.where(in_slab, -np.inf, np.inf))
+            t_hi = np.where(moving, np.maximum(t1, t2), np.where(in_slab, np.inf, -np.inf))
+            lo_t = np.maximum(np.max(t_lo, axis=1), 0.0)
+            hi_t = np.minimum(np.min(t_hi, axis=1), 1.0)
+            hit = (lo_t <= hi_t) & (hi_t > 0.0)
+            out[seg[hit]] = True
+        return (out & good).reshape(shape)
+
+    # ------------------------------------------------------------------ field
+
+    def concentration(self, xy: np.ndarray, gains: np.ndarray | None = None) -> np.ndarray:
+        """Summed source intensity at points ``xy`` (W, ..., 2) of each world.
+
+        ``gains``: (W, s_max) intensity factors (None = all 1). Returns (W, ...),
+        equal to ``worlds[w].concentration(xy[w:w+1], gains[w:w+1, :n_sources[w]])[0]``.
+        """
+        xy = np.asarray(xy, dtype=float)
+        W, S = self.n_worlds, self.s_max
+        if xy.shape[0] != W:
+            raise ValueError(f"points must have shape (W={W}, ..., 2), got {xy.shape}")
+        if gains is None:
+            gains = np.ones((W, S))
+        gains = np.asarray(gains, dtype=float)
+        if gains.shape != (W, S):
+            raise ValueError(f"gains must have shape {(W, S)}, got {gains.shape}")
+        nd = xy.ndim - 1
+        out = np.zeros(xy.shape[:-1])
+        for i in range(S):
+            out += _per_world(gains[:, i] * self.source_intensity[:, i], nd) * (
+                self.profile_value(i, xy)
+            )
+        return out
+
+    def profile_value(self, i: int, xy: np.ndarray) -> np.ndarray:
+        """Unit-intensity profile of source slot ``i`` of every world at (W, ..., 2) -> (W, ...)."""
+        nd = xy.ndim - 1
+        parts = self._slot_profiles[i]
+        val: np.ndarray | None = None
+        d2 = None
+        s = _per_world(self.source_spread[:, i], nd)
+        for prof, mask in parts:
+            if prof == _GEODESIC:
+                v = np.exp(-self.geodesic_distance(i, xy) / s)
+            else:
+                if d2 is None:
+                    dx = xy[..., 0] - _per_world(self.source_xy[:, i, 0], nd)
+                    dy = xy[..., 1] - _per_world(self.source_xy[:, i, 1], nd)
+                    d2 = dx * dx + dy * dy
+                if prof == "gaussian":
+                    v = np.exp(-d2 / (2.0 * s * s))
+                elif prof == "inverse_square":
+                    v = 1.0 / (1.0 + d2 / (s * s))
+                elif prof == "exponential":
+                    v = np.exp(-np.sqrt(d2) / s)
+                else:
+                    raise ValueError(f"unknown profile {prof!r}")
+            if mask is None:
+                return v
+            val = v if val is None else np.where(_per_world(mask, nd), v, val)
+        assert val is not None
+        return val
+
+    def _geo_table(self, i: int) -> np.ndarray:
+        """(U, rows_p*cols_p, 4) padded detour tables of slot ``i`` per distinct World
+        (inf where that World's slot ``i`` is not geodesic and in padded cells)."""
+        tab = self._geo_tables.get(i)
+        if tab is None:
+            tab = np.full((len(self.unique_worlds), self.rows_p, self.cols_p, 4), np.inf)
+            for u, wd in enumerate(self.unique_worlds):
+                if i < wd.n_sources and wd.source_profile[i] == _GEODESIC:
+                    det = wd._geo[i].reshape(wd.rows, wd.cols, 4)
+                    tab[u, : wd.rows, : wd.cols] = det
+            tab = _readonly(tab.reshape(len(self.unique_worlds), -1, 4))
+            self._geo_tables[i] = tab
+        return tab
+
+    def geodesic_distance(self, i: int, xy: np.ndarray) -> np.ndarray:
+        """Path length in m around obstacles from source slot ``i`` of every world to
+        points (W, ..., 2) -> (W, ...); inf where the World's own
+        ``geodesic_distance`` is inf and where slot ``i`` is not geodesic."""
+        detour = self._geo_table(i)
+        xy = np.asarray(xy, dtype=float)
+        shape = xy.shape[:-1]
+        n_per = int(np.prod(shape[1:], dtype=np.int64))
+        p = xy.reshape(-1, 2)
+        cr = self.cell_of(xy).reshape(-1, 2)
+        ok = cr[:, 0] >= 0
+        c = np.where(ok, cr[:, 0], 0)
+        r = np.where(ok, cr[:, 1], 0)
+        u = np.repeat(self.world_index, n_per)
+        fx = np.clip(p[:, 0] / self.resolution - c, 0.0, 1.0)
+        fy = np.clip(p[:, 1] / self.resolution - r, 0.0, 1.0)
+        ex = detour[u, r * self.cols_p + c]
+        reach = ok & np.isfinite(ex[:, 0])
+        ex = np.where(reach[:, None], ex, 0.0)
+        interp = (ex[:, 0] * (1.0 - fx) + ex[:, 1] * fx) * (1.0 - fy) + (
+            ex[:, 2] * (1.0 - fx) + ex[:, 3] * fx
+        ) * fy
+        sx = np.repeat(self.source_xy[:, i, 0], n_per)
+        sy = np.repeat(self.source_xy[:, i, 1], n_per)
+        d = np.hypot(p[:, 0] - sx, p[:, 1] - sy) + interp
+        return np.where(reach, d, np.inf).reshape(shape)
