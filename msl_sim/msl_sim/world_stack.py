@@ -32,7 +32,6 @@ import numpy as np
 
 from msl_sim.world import World
 
-_EUCLID = ("gaussian", "inverse_square", "exponential")
 _GEODESIC = "geodesic"
 
 
@@ -145,15 +144,13 @@ class WorldStack:
         self.source_spread: np.ndarray = _readonly(sspr)
         #: (W, s_max) profile name of every slot (padding: "gaussian" with intensity 0)
         self.source_profile: np.ndarray = _readonly(prof)
-        # per slot: the profiles present and the masks (W,) selecting them
-        self._slot_profiles: list[list[tuple[str, np.ndarray | None]]] = []
-        for s in range(S):
-            names = sorted(set(prof[:, s].tolist()))
-            if len(names) == 1:
-                self._slot_profiles.append([(names[0], None)])
-            else:
-                self._slot_profiles.append([(p, prof[:, s] == p) for p in names])
-        self._geo_tables: dict[int, np.ndarray] = {}  # slot -> (U, rows_p*cols_p, 4), lazily
+        # the real (world, slot) pairs of every profile, in (world, slot) order
+        self._groups: list[tuple[str, np.ndarray, np.ndarray]] = []
+        for name in sorted({p for wd in worlds for p in wd.source_profile}):
+            wi, si = np.nonzero((prof == name) & self.source_mask)
+            self._groups.append((name, wi, si))
+        self._geo_table: np.ndarray | None = None  # (G, rows_p*cols_p, 4), built on first use
+        self._geo_row: np.ndarray | None = None  # (U, s_max) row of the table, -1 = not geodesic
 
         # beacons, padded with NaN
         self.n_beacons: np.ndarray = _readonly(
@@ -183,6 +180,10 @@ class WorldStack:
         both -1 outside the padded extent (or NaN). On world w's own map the cell is
         exactly ``worlds[w].cell_of``'s; off it (inside the padded extent) it is a
         padded obstacle cell."""
+        return self._cells(xy, None)
+
+    def _cells(self, xy: np.ndarray, sel: np.ndarray | None) -> np.ndarray:
+        """:meth:`cell_of` for points (P, ..., 2) of the worlds ``sel`` (P,) (None = all W)."""
         xy = np.asarray(xy, dtype=float)
         x, y = xy[..., 0], xy[..., 1]
         cr = np.floor(xy / self.resolution)
@@ -196,10 +197,11 @@ class WorldStack:
             # x at or beyond it goes to a padded column (only rounding can break this)
             nd = x.ndim
             for k, v, lim, n in ((0, x, self._width, self.cols), (1, y, self._height, self.rows)):
+                if sel is not None:
+                    lim, n = lim[sel], n[sel]
                 lim_b, n_b = _per_world(lim, nd), _per_world(n, nd)
-                own = v < lim_b
                 c = out[..., k]
-                fixed = np.where(own, np.minimum(c, n_b - 1), np.maximum(c, n_b))
+                fixed = np.where(v < lim_b, np.minimum(c, n_b - 1), np.maximum(c, n_b))
                 out[..., k] = np.where(inside, fixed, -1)
         return out
 
@@ -269,7 +271,10 @@ class WorldStack:
         """Summed source intensity at points ``xy`` (W, ..., 2) of each world.
 
         ``gains``: (W, s_max) intensity factors (None = all 1). Returns (W, ...),
-        equal to ``worlds[w].concentration(xy[w:w+1], gains[w:w+1, :n_sources[w]])[0]``.
+        equal to ``worlds[w].concentration(xy[w:w+1], gains[w:w+1, :n_sources[w]])[0]``
+        bit for bit: each real source's term (gain·intensity)·profile is computed for
+        the worlds that have it (one numpy call per profile), and the terms are
+        summed in source order like World does; padded slots add nothing.
         """
         xy = np.asarray(xy, dtype=float)
         W, S = self.n_worlds, self.s_max
@@ -281,79 +286,92 @@ class WorldStack:
         if gains.shape != (W, S):
             raise ValueError(f"gains must have shape {(W, S)}, got {gains.shape}")
         nd = xy.ndim - 1
+        terms = np.zeros((W, S, *xy.shape[1:-1]))
+        for prof, wi, si in self._groups:
+            amp = gains[wi, si] * self.source_intensity[wi, si]
+            terms[wi, si] = _per_world(amp, nd) * self._profile(prof, wi, si, xy[wi])
         out = np.zeros(xy.shape[:-1])
         for i in range(S):
-            out += _per_world(gains[:, i] * self.source_intensity[:, i], nd) * (
-                self.profile_value(i, xy)
-            )
+            out += terms[:, i]
         return out
 
     def profile_value(self, i: int, xy: np.ndarray) -> np.ndarray:
-        """Unit-intensity profile of source slot ``i`` of every world at (W, ..., 2) -> (W, ...)."""
-        nd = xy.ndim - 1
-        parts = self._slot_profiles[i]
-        val: np.ndarray | None = None
-        d2 = None
-        s = _per_world(self.source_spread[:, i], nd)
-        for prof, mask in parts:
-            if prof == _GEODESIC:
-                v = np.exp(-self.geodesic_distance(i, xy) / s)
-            else:
-                if d2 is None:
-                    dx = xy[..., 0] - _per_world(self.source_xy[:, i, 0], nd)
-                    dy = xy[..., 1] - _per_world(self.source_xy[:, i, 1], nd)
-                    d2 = dx * dx + dy * dy
-                if prof == "gaussian":
-                    v = np.exp(-d2 / (2.0 * s * s))
-                elif prof == "inverse_square":
-                    v = 1.0 / (1.0 + d2 / (s * s))
-                elif prof == "exponential":
-                    v = np.exp(-np.sqrt(d2) / s)
-                else:
-                    raise ValueError(f"unknown profile {prof!r}")
-            if mask is None:
-                return v
-            val = v if val is None else np.where(_per_world(mask, nd), v, val)
-        assert val is not None
-        return val
+        """Unit-intensity profile of source slot ``i`` of every world at (W, ..., 2) -> (W, ...);
+        0 where world w has no source ``i``."""
+        xy = np.asarray(xy, dtype=float)
+        out = np.zeros(xy.shape[:-1])
+        for prof, wi, si in self._groups:
+            k = si == i
+            if np.any(k):
+                out[wi[k]] = self._profile(prof, wi[k], si[k], xy[wi[k]])
+        return out
 
-    def _geo_table(self, i: int) -> np.ndarray:
-        """(U, rows_p*cols_p, 4) padded detour tables of slot ``i`` per distinct World
-        (inf where that World's slot ``i`` is not geodesic and in padded cells)."""
-        tab = self._geo_tables.get(i)
-        if tab is None:
-            tab = np.full((len(self.unique_worlds), self.rows_p, self.cols_p, 4), np.inf)
+    def _profile(self, prof: str, wi: np.ndarray, si: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Unit-intensity profile ``prof`` of sources (wi, si) (P,) at points (P, ..., 2)."""
+        nd = xy.ndim - 1
+        s = _per_world(self.source_spread[wi, si], nd)
+        if prof == _GEODESIC:
+            return np.exp(-self._geodesic(wi, si, xy) / s)
+        dx = xy[..., 0] - _per_world(self.source_xy[wi, si, 0], nd)
+        dy = xy[..., 1] - _per_world(self.source_xy[wi, si, 1], nd)
+        d2 = dx * dx + dy * dy
+        if prof == "gaussian":
+            return np.exp(-d2 / (2.0 * s * s))
+        if prof == "inverse_square":
+            return 1.0 / (1.0 + d2 / (s * s))
+        if prof == "exponential":
+            return np.exp(-np.sqrt(d2) / s)
+        raise ValueError(f"unknown profile {prof!r}")  # unreachable after validation
+
+    def _geo_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G, rows_p*cols_p, 4) padded detour tables of every geodesic source of every
+        distinct World (inf in padded cells) and (U, s_max) the row of each (World index,
+        slot), -1 where that slot is not geodesic."""
+        if self._geo_table is None or self._geo_row is None:
+            rows: list[np.ndarray] = []
+            row_of = np.full((len(self.unique_worlds), self.s_max), -1, dtype=np.int64)
             for u, wd in enumerate(self.unique_worlds):
-                if i < wd.n_sources and wd.source_profile[i] == _GEODESIC:
-                    det = wd._geo[i].reshape(wd.rows, wd.cols, 4)
-                    tab[u, : wd.rows, : wd.cols] = det
-            tab = _readonly(tab.reshape(len(self.unique_worlds), -1, 4))
-            self._geo_tables[i] = tab
-        return tab
+                for i, prof in enumerate(wd.source_profile):
+                    if prof == _GEODESIC:
+                        row_of[u, i] = len(rows)
+                        rows.append(self.pad(wd._geo[i].reshape(wd.rows, wd.cols, 4), np.inf))
+            tab = np.stack(rows) if rows else np.zeros((0, self.rows_p, self.cols_p, 4))
+            self._geo_table = _readonly(tab.reshape(len(rows), -1, 4))
+            self._geo_row = _readonly(row_of)
+        return self._geo_table, self._geo_row
 
     def geodesic_distance(self, i: int, xy: np.ndarray) -> np.ndarray:
         """Path length in m around obstacles from source slot ``i`` of every world to
-        points (W, ..., 2) -> (W, ...); inf where the World's own
-        ``geodesic_distance`` is inf and where slot ``i`` is not geodesic."""
-        detour = self._geo_table(i)
+        points (W, ..., 2) -> (W, ...); equal to ``worlds[w].geodesic_distance(i, xy[w])``
+        where slot ``i`` of world w is geodesic, inf elsewhere."""
         xy = np.asarray(xy, dtype=float)
+        out = np.full(xy.shape[:-1], np.inf)
+        wi = np.flatnonzero((self.source_profile[:, i] == _GEODESIC) & self.source_mask[:, i])
+        if wi.size:
+            out[wi] = self._geodesic(wi, np.full(wi.size, i), xy[wi])
+        return out
+
+    def _geodesic(self, wi: np.ndarray, si: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Geodesic distance from the geodesic sources (wi, si) (P,) to points (P, ..., 2),
+        with exactly World.geodesic_distance's operations."""
+        table, row_of = self._geo_tables()
+        g = row_of[self.world_index[wi], si]
         shape = xy.shape[:-1]
         n_per = int(np.prod(shape[1:], dtype=np.int64))
         p = xy.reshape(-1, 2)
-        cr = self.cell_of(xy).reshape(-1, 2)
+        cr = self._cells(xy, wi).reshape(-1, 2)
         ok = cr[:, 0] >= 0
         c = np.where(ok, cr[:, 0], 0)
         r = np.where(ok, cr[:, 1], 0)
-        u = np.repeat(self.world_index, n_per)
         fx = np.clip(p[:, 0] / self.resolution - c, 0.0, 1.0)
         fy = np.clip(p[:, 1] / self.resolution - r, 0.0, 1.0)
-        ex = detour[u, r * self.cols_p + c]
+        ex = table[np.repeat(g, n_per), r * self.cols_p + c]
         reach = ok & np.isfinite(ex[:, 0])
         ex = np.where(reach[:, None], ex, 0.0)
         interp = (ex[:, 0] * (1.0 - fx) + ex[:, 1] * fx) * (1.0 - fy) + (
             ex[:, 2] * (1.0 - fx) + ex[:, 3] * fx
         ) * fy
-        sx = np.repeat(self.source_xy[:, i, 0], n_per)
-        sy = np.repeat(self.source_xy[:, i, 1], n_per)
+        sx = np.repeat(self.source_xy[wi, si, 0], n_per)
+        sy = np.repeat(self.source_xy[wi, si, 1], n_per)
         d = np.hypot(p[:, 0] - sx, p[:, 1] - sy) + interp
         return np.where(reach, d, np.inf).reshape(shape)
