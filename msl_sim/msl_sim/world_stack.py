@@ -103,13 +103,14 @@ class WorldStack:
         self.height_p: float = self.rows_p * self.resolution
         maps: dict[tuple[tuple[int, int], bytes], int] = {}
         grids: list[np.ndarray] = []
-        midx = np.empty(W, dtype=np.int64)
-        for w, wd in enumerate(worlds):
+        map_of_world = np.empty(len(self.unique_worlds), dtype=np.int64)
+        for u, wd in enumerate(self.unique_worlds):
             key = (wd.grid.shape, np.packbits(wd.grid).tobytes())
             if key not in maps:
                 maps[key] = len(grids)
                 grids.append(self.pad(wd.grid, True))
-            midx[w] = maps[key]
+            map_of_world[u] = maps[key]
+        midx = map_of_world[widx]
         self.grids: np.ndarray = _readonly(np.stack(grids))
         self.map_index: np.ndarray = _readonly(midx)
         self._cell_top = _readonly(np.array([self.cols_p - 1, self.rows_p - 1], dtype=np.int64))

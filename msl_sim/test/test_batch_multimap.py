@@ -104,6 +104,7 @@ def test_a_sequence_of_one_repeated_world_runs_bit_identically_to_that_world():
     a = BatchSim(wd, 4, None, np.random.default_rng(7))
     b = BatchSim([wd] * 4, 4, None, np.random.default_rng(7))
     assert not b.multi and b.worlds == (wd,) * 4
+    assert b.stack.grids.shape == (1, wd.rows, wd.cols) and not b.stack.map_index.any()
     for c in random_cmds(np.random.default_rng(2), 50, 4, a.n_robots):
         a.step(c)
         b.step(c)
