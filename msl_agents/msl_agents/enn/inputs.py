@@ -137,38 +137,63 @@ class FrontierField:
 
     8-connected, unit cost per step, diagonal steps only when both side cells
     are free (no corner cutting), obstacles never entered.
+
+    ``free`` is one known map ``(rows, cols)`` shared by every searched map, or
+    ``(M, rows_p, cols_p)`` padded maps (padded cells are obstacles, ``shapes`` (M, 2)
+    their ``(rows, cols)`` before padding): then :meth:`distance` and
+    :meth:`direction` take ``maps``, the map of each searched map / robot.
     """
 
-    def __init__(self, free: np.ndarray, max_range: int = 40) -> None:
+    def __init__(self, free: np.ndarray, max_range: int = 40,
+                 shapes: np.ndarray | None = None) -> None:
         self.free = np.asarray(free, dtype=bool)
-        self.rows, self.cols = self.free.shape
+        self.multi = self.free.ndim == 3
+        f = self.free if self.multi else self.free[None]
+        self.rows, self.cols = f.shape[1:]
+        self.shapes = (np.asarray(shapes, dtype=np.int64) if shapes is not None
+                       else np.tile(np.array(f.shape[1:], dtype=np.int64), (f.shape[0], 1)))
         self.max_range = int(max_range)
-        f = self.free
-        pad = np.pad(f, 1, constant_values=False)
-        # ok[k][r, c]: the step from cell (c - dc, r - dr) to (c, r) is allowed (geometry only)
-        self._step_ok = []
+        pad = np.pad(f, ((0, 0), (1, 1), (1, 1)), constant_values=False)
+        # ok[k][(m,) r, c]: the step from cell (c - dc, r - dr) to (c, r) is allowed
+        # (geometry only)
+        steps = []
         for dc, dr in _NB:
-            src = pad[1 - dr : 1 - dr + self.rows, 1 - dc : 1 - dc + self.cols]
+            src = pad[:, 1 - dr : 1 - dr + self.rows, 1 - dc : 1 - dc + self.cols]
             ok = f & src
             if dc and dr:
-                side1 = pad[1 - dr : 1 - dr + self.rows, 1 : 1 + self.cols]  # (c, r - dr)
-                side2 = pad[1 : 1 + self.rows, 1 - dc : 1 - dc + self.cols]  # (c - dc, r)
+                side1 = pad[:, 1 - dr : 1 - dr + self.rows, 1 : 1 + self.cols]  # (c, r - dr)
+                side2 = pad[:, 1 : 1 + self.rows, 1 - dc : 1 - dc + self.cols]  # (c - dc, r)
                 ok = ok & side1 & side2
-            self._step_ok.append(ok)
-        self._step_ok_all = np.stack(self._step_ok)  # (8, rows, cols)
+            steps.append(ok)
+        self._step_ok_m = np.stack(steps, axis=1)  # (M, 8, rows, cols)
+        self._step_ok = [o[0] for o in steps]
+        self._step_ok_all = self._step_ok_m[0]  # (8, rows, cols)
         self._nb_dc = np.array([dc for dc, _ in _NB])[None, :]  # (1, 8)
         self._nb_dr = np.array([dr for _, dr in _NB])[None, :]
         self._nb_k = np.arange(len(_NB))[None, :]
 
-    def distance(self, unvisited: np.ndarray, cells: np.ndarray | None = None) -> np.ndarray:
+    def distance(self, unvisited: np.ndarray, cells: np.ndarray | None = None,
+                 maps: np.ndarray | None = None) -> np.ndarray:
         """``(B, rows, cols)`` int16 distance in cells (``_BIG`` = none within range).
 
         Args:
             unvisited: ``(B, rows, cols)`` bool, the cells to reach.
             cells: optional ``(B, N, 2)`` int (col, row) of the robots: the
                 search stops one ring after every robot's cell is reached.
+            maps: ``(B,)`` int, the known map of each of the B maps (multi-map only).
         """
-        reached_all = np.asarray(unvisited, dtype=bool) & self.free
+        if self.multi:
+            if maps is None:
+                raise ValueError("a multi-map FrontierField needs the maps of the batch")
+            maps = np.asarray(maps, dtype=np.int64)
+            ok_cur: np.ndarray | None = self._step_ok_m[maps]  # (B, 8, rows, cols)
+            free = self.free[maps]
+            lim_c = self.shapes[maps, 1][:, None] - 1
+            lim_r = self.shapes[maps, 0][:, None] - 1
+        else:
+            ok_cur, free = None, self.free
+            lim_c, lim_r = self.cols - 1, self.rows - 1
+        reached_all = np.asarray(unvisited, dtype=bool) & free
         dist = np.where(reached_all, np.int16(0), _BIG).astype(np.int16)
         b = reached_all.shape[0]
         # maps still growing; a map drops out one ring after all its robots' cells are
@@ -177,16 +202,16 @@ class FrontierField:
         reached = reached_all
         extra = np.ones(b, dtype=np.int64)
         if cells is not None:
-            cc = np.clip(cells[..., 0], 0, self.cols - 1)
-            rr = np.clip(cells[..., 1], 0, self.rows - 1)
+            cc = np.clip(cells[..., 0], 0, lim_c)
+            rr = np.clip(cells[..., 1], 0, lim_r)
         for k in range(1, self.max_range + 1):
             g = reached.copy()
-            for (dc, dr), ok in zip(_NB, self._step_ok, strict=True):
+            for j, ((dc, dr), ok) in enumerate(zip(_NB, self._step_ok, strict=True)):
                 # g[r, c] |= reached[r - dr, c - dc] & ok[r, c]
                 r0, r1 = max(dr, 0), self.rows + min(dr, 0)
                 c0, c1 = max(dc, 0), self.cols + min(dc, 0)
-                g[:, r0:r1, c0:c1] |= reached[:, r0 - dr : r1 - dr, c0 - dc : c1 - dc] & ok[
-                    r0:r1, c0:c1]
+                okk = ok[r0:r1, c0:c1] if ok_cur is None else ok_cur[:, j, r0:r1, c0:c1]
+                g[:, r0:r1, c0:c1] |= reached[:, r0 - dr : r1 - dr, c0 - dc : c1 - dc] & okk
             new = g & ~reached
             grew = new.any(axis=(1, 2))
             if idx.size == b:  # every map still growing: write in place (no gather/scatter)
@@ -204,22 +229,36 @@ class FrontierField:
                 break
             idx = idx[keep]
             reached = g[keep]
+            if ok_cur is not None:
+                ok_cur = ok_cur[keep]
         return dist
 
     def direction(
-        self, dist: np.ndarray, cells: np.ndarray, which: np.ndarray
+        self, dist: np.ndarray, cells: np.ndarray, which: np.ndarray,
+        maps: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Unit map-frame direction ``(N, 2)`` of the first step towards the nearest
         unvisited cell and the distance in cells ``(N,)`` (inf: none), for robots in
-        ``cells`` (N, 2) (col, row) reading map ``which`` (N,) of ``dist``."""
-        c = np.minimum(np.maximum(cells[:, 0], 0), self.cols - 1)  # ints: == np.clip
-        r = np.minimum(np.maximum(cells[:, 1], 0), self.rows - 1)
+        ``cells`` (N, 2) (col, row) reading map ``which`` (N,) of ``dist``; ``maps`` (N,)
+        the known map of each robot (multi-map only)."""
+        if self.multi:
+            if maps is None:
+                raise ValueError("a multi-map FrontierField needs the maps of the robots")
+            maps = np.asarray(maps, dtype=np.int64)
+            c = np.minimum(np.maximum(cells[:, 0], 0), self.shapes[maps, 1] - 1)
+            r = np.minimum(np.maximum(cells[:, 1], 0), self.shapes[maps, 0] - 1)
+        else:
+            c = np.minimum(np.maximum(cells[:, 0], 0), self.cols - 1)  # ints: == np.clip
+            r = np.minimum(np.maximum(cells[:, 1], 0), self.rows - 1)
         own = dist[which, r, c].astype(float)
         # the 8 neighbours of every robot at once, (N, 8)
         cc, rr = c[:, None] + self._nb_dc, r[:, None] + self._nb_dr
         inside = (cc >= 0) & (cc < self.cols) & (rr >= 0) & (rr < self.rows)
         cci, rri = np.where(inside, cc, 0), np.where(inside, rr, 0)
-        ok = inside & self._step_ok_all[self._nb_k, rri, cci]
+        if self.multi:
+            ok = inside & self._step_ok_m[maps[:, None], self._nb_k, rri, cci]
+        else:
+            ok = inside & self._step_ok_all[self._nb_k, rri, cci]
         nb = np.where(ok, dist[np.asarray(which)[:, None], rri, cci], np.inf)
         nb[nb >= _BIG] = np.inf
         own[own >= _BIG] = np.inf
@@ -246,6 +285,10 @@ class FeatureExtractor:
         dt: s per tick (for the stamp-based frontier schedule).
         frontier_period: ticks between frontier-field updates.
         frontier_range: cells the frontier search looks.
+        world_map: with per-world maps, ``free`` is ``(M, rows_p, cols_p)`` (the padded
+            maps, :class:`msl_agents.search.maps.MapStack`) and ``world_map`` (W,) the map
+            of each world; coverage copies are then padded alike (padded cells 100).
+        shapes: ``(M, 2)`` the maps' ``(rows, cols)`` before padding (with ``world_map``).
     """
 
     def __init__(
@@ -261,6 +304,8 @@ class FeatureExtractor:
         origin: tuple[float, float] = (0.0, 0.0),
         frontier_period: int = 10,
         frontier_range: int = 30,
+        world_map: np.ndarray | None = None,
+        shapes: np.ndarray | None = None,
     ) -> None:
         self.spec = spec
         self.free = np.asarray(free, dtype=bool)
@@ -272,7 +317,11 @@ class FeatureExtractor:
         self.max_step = float(max_step)
         self.dt = float(dt)
         self.period = int(frontier_period)
-        self.field = FrontierField(self.free, frontier_range) if spec.name == "frontier" else None
+        if (self.free.ndim == 3) != (world_map is not None):
+            raise ValueError("per-world maps need free (M, rows, cols) and world_map (W,)")
+        self.world_map = None if world_map is None else np.asarray(world_map, dtype=np.int64)
+        self.field = (FrontierField(self.free, frontier_range, shapes)
+                      if spec.name == "frontier" else None)
         self._dist: np.ndarray | None = None
         self._prev_xy: np.ndarray | None = None
 
@@ -328,7 +377,7 @@ class FeatureExtractor:
         cs[..., 0], cs[..., 1] = np.cos(ang), np.sin(ang)
         far = xy[..., None, :] + 2.0 * self.ray_length * cs
         cr = self._cells(far)  # (W, R, K, 2)
-        rows, cols = self.free.shape
+        rows, cols = self.free.shape[-2:]
         inside = (cr[..., 0] >= 0) & (cr[..., 0] < cols) & (cr[..., 1] >= 0) & (cr[..., 1] < rows)
         ci, ri = np.where(inside, cr[..., 0], 0), np.where(inside, cr[..., 1], 0)
         wi = np.arange(w)[:, None, None]
@@ -341,10 +390,13 @@ class FeatureExtractor:
         if self._dist is None or self._dist.shape[0] != w * rc or tick % self.period == 0:
             unv = (coverage == UNVISITED).reshape(w * rc, rows, cols)
             cl = cells.reshape(w * rc, -1, 2) if rc == r else cells
-            self._dist = self.field.distance(unv, cl)
+            self._dist = self.field.distance(
+                unv, cl, None if self.world_map is None else np.repeat(self.world_map, rc))
         which = (np.arange(w)[:, None] * rc + (np.arange(r)[None, :] if rc == r else 0))
         which = np.broadcast_to(which, (w, r)).reshape(-1)
-        vec, d = self.field.direction(self._dist, cells.reshape(-1, 2), which)
+        vec, d = self.field.direction(
+            self._dist, cells.reshape(-1, 2), which,
+            None if self.world_map is None else np.repeat(self.world_map, r))
         vec = vec.reshape(w, r, 2)
         d = d.reshape(w, r) * self.res
         rel = np.arctan2(vec[..., 1], vec[..., 0]) - yaw

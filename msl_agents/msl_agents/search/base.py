@@ -63,9 +63,17 @@ class SearchEnv(NamedTuple):
     (``agent_<team_index>``) and ``team_size`` the number of search agents in
     the mission, so a single-robot node (R = 1) can still take its share of a
     split sweep.
+
+    ``grid`` is the known obstacle map (the latched ``/map``): one
+    :class:`GridMap` shared by every world, or a tuple of ``n_worlds`` GridMaps,
+    world ``w`` of the batch using ``grid[w]`` (the same object may repeat). The
+    maps of a tuple must share resolution and origin (ValueError otherwise) and
+    are padded to one shape (:mod:`msl_agents.search.maps`: rows added at the top,
+    columns at the right, padded cells obstacles); the coverage copies of
+    :class:`SearchObs` then have that padded shape, padded cells 100.
     """
 
-    grid: GridMap  # known obstacle map (the latched /map)
+    grid: GridMap | tuple[GridMap, ...]  # known obstacle map(s), see above
     limits: RobotLimits
     rays: RaySpec
     n_worlds: int  # W
@@ -79,7 +87,8 @@ class SearchObs(NamedTuple):
 
     ``coverage`` is each robot's own copy of the shared coverage map, already
     merged with what it received (:mod:`msl_agents.coverage`); int8 (-1
-    unvisited, 0 visited, 100 obstacle), indexed ``[w, r, row, col]``.
+    unvisited, 0 visited, 100 obstacle), indexed ``[w, r, row, col]`` (with
+    per-world maps padded to ``(rows_p, cols_p)``, padded cells 100).
     ``known_sources`` holds the positions of sources reported or confirmed so
     far on the topics (anyone's), NaN-padded to a common length M.
     ``active`` is False for robots that should not move (mission over, lost).

@@ -43,7 +43,7 @@ class BiasedRandomWalkStrategy(SearchStrategy):
         self.streams = robot_streams(rng, env)
         self._speed = self.speed or env.limits.thrust2
         W, R = env.n_worlds, env.n_robots
-        self.avoid = MapAvoider(env.grid)
+        self.avoid = MapAvoider.from_env(env)
         self.heading: np.ndarray | None = None
         self.left = np.zeros((W, R))
         self.c_start = np.zeros((W, R))

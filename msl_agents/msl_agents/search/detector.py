@@ -56,6 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from msl_agents.search.base import Detection, SearchEnv, SearchObs, SourceDetector
+from msl_agents.search.maps import MapStack
 
 __all__ = ["DetectorConfig", "PeakFitDetector"]
 
@@ -116,12 +117,17 @@ class PeakFitDetector(SourceDetector):
         self.n_own = np.zeros((w, r), dtype=np.int64)
         self._probe_d: float | None = None
         self._probe = np.zeros((1, 2))
+        maps = MapStack.from_env(env)
+        self._maps = None if maps.single else maps
+        self._grid = maps.maps[0]  # the map of every world when they share one
 
     # ------------------------------------------------------------------ fitting
-    def _fit(self, pos: np.ndarray, val: np.ndarray, centre: np.ndarray) -> tuple[
+    def _fit(self, pos: np.ndarray, val: np.ndarray, centre: np.ndarray,
+             worlds: np.ndarray | None = None) -> tuple[
         np.ndarray, np.ndarray, np.ndarray, np.ndarray
     ]:
-        """Fit N robots' samples ``pos`` (N, S, 2), ``val`` (N, S) around ``centre`` (N, 2).
+        """Fit N robots' samples ``pos`` (N, S, 2), ``val`` (N, S) around ``centre`` (N, 2);
+        ``worlds`` (N,) their worlds (needed with per-world maps).
 
         Returns (ok (N,) bool, peak (N, 2) m map frame, peak value (N,), standard
         error of the peak position (N,) m).
@@ -197,12 +203,13 @@ class PeakFitDetector(SourceDetector):
             & (peak <= c.max_overshoot * vmax + 3.0 * self.noise)
             & (rms <= c.max_residual)
             & (pos_se <= c.max_position_se)
-            & self._clear(abs_p)
+            & self._clear(abs_p, worlds)
         )
         return ok, abs_p, peak, pos_se
 
-    def _clear(self, xy: np.ndarray) -> np.ndarray:
-        """(N,) bool: points (N, 2) lie in free cells, >= wall_clearance from obstacle cells."""
+    def _clear(self, xy: np.ndarray, worlds: np.ndarray | None = None) -> np.ndarray:
+        """(N,) bool: points (N, 2) lie in free cells, >= wall_clearance from obstacle cells
+        (of the maps of ``worlds`` (N,) when the worlds' maps differ)."""
         d = self.cfg.wall_clearance
         if self._probe_d != d:  # the point itself and 8 probes at wall_clearance
             self._probe = np.array([[0.0, 0.0]] + [
@@ -211,7 +218,11 @@ class PeakFitDetector(SourceDetector):
                                (-d, d), (-d, -d))])
             self._probe_d = d
         # one is_free call for all 9 points of every robot (N, 9, 2)
-        return self.env.grid.is_free(xy[:, None, :] + self._probe).all(axis=1)
+        if self._maps is None:
+            return self._grid.is_free(xy[:, None, :] + self._probe).all(axis=1)
+        if worlds is None:
+            raise ValueError("per-world maps: _clear needs the worlds of the points")
+        return self._maps.is_free(xy[:, None, :] + self._probe, worlds).all(axis=1)
 
     # ------------------------------------------------------------------ update
     def update(self, obs: SearchObs) -> list[Detection]:
@@ -252,7 +263,7 @@ class PeakFitDetector(SourceDetector):
             n = wi.size
             ok, peak_xy, peak_c, pos_se = self._fit(
                 self.pos[wi, ri].reshape(n, -1, 2), self.val[wi, ri].reshape(n, -1),
-                pose[wi, ri, :2])
+                pose[wi, ri, :2], wi)
             evidence[wi[ok], ri[ok]] = True
             wi, ri, peak_xy, peak_c, pos_se = wi[ok], ri[ok], peak_xy[ok], peak_c[ok], pos_se[ok]
             last = self.last_xy[wi, ri]

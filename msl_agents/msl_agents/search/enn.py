@@ -28,6 +28,7 @@ from msl_agents.enn.net import Arch, forward, outputs_to_command
 from msl_agents.enn.policy import Policy, load_policy
 from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
 from msl_agents.search.escape import EscapeConfig, StallEscape
+from msl_agents.search.maps import MapStack
 
 __all__ = ["EnnStrategy"]
 
@@ -77,18 +78,21 @@ class EnnStrategy(SearchStrategy):
         if env.n_worlds % p:
             raise ValueError(f"{env.n_worlds} worlds cannot be split among {p} policies")
         self.env = env
-        g = env.grid
+        maps = MapStack.from_env(env)
+        multi = not maps.single  # per-world maps: the padded stack (MapStack)
         self.features = FeatureExtractor(
             self.spec,
-            g.free_mask,
-            g.resolution,
+            maps.free if multi else maps.maps[0].free_mask,
+            maps.resolution,
             env.rays.angles,
             env.rays.length,
             env.rays.noise_std,
             env.limits.thrust2 * env.limits.dt,
             env.limits.dt,
-            origin=g.origin,
+            origin=maps.origin,
             frontier_period=self.frontier_period,
+            world_map=maps.world_map if multi else None,
+            shapes=maps.shapes if multi else None,
         )
         if self.escape is not None:
             self.escape.reset(env, rng)

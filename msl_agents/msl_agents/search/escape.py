@@ -54,7 +54,7 @@ class StallEscape:
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
         """Start a mission: empty history, per-robot streams from ``rng``."""
         self.env = env
-        self.avoid = MapAvoider(env.grid)
+        self.avoid = MapAvoider.from_env(env)
         self.streams = robot_streams(rng, env)
         dt = env.limits.dt
         self.n = max(1, round(self.cfg.window_s / dt))
@@ -84,8 +84,9 @@ class StallEscape:
             W = pose.shape[0]
             for r in np.flatnonzero(stalled.any(axis=0)).tolist():
                 ang = self.streams[r].uniform(-np.pi, np.pi, size=W)
-                rows = stalled[:, r]
-                self.heading[rows, r] = self.avoid.steer(pose[rows, r, :2], ang[rows])
+                rows = np.flatnonzero(stalled[:, r])  # the worlds' maps: worlds=rows
+                self.heading[rows, r] = self.avoid.steer(pose[rows, r, :2], ang[rows],
+                                                         worlds=rows)
             self.left[stalled] = self.escape_ticks
             self.escapes[stalled] += 1
         esc = active & (self.left > 0)

@@ -31,7 +31,7 @@ import numpy as np
 from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
 from msl_agents.search.gradient import Climber
 from msl_agents.search.motion import goto_command
-from msl_agents.search.nav import NavGrid, angle_diff, frontier_mask
+from msl_agents.search.nav import angle_diff, frontier_mask, make_nav
 
 
 class FrontierStrategy(SearchStrategy):
@@ -54,9 +54,9 @@ class FrontierStrategy(SearchStrategy):
         self.stall_s, self.ban_s, self.min_distance = stall_s, ban_s, min_distance
 
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
-        """Navigation graph and empty targets (deterministic: ``rng`` is not used)."""
+        """Navigation graph(s) and empty targets (deterministic: ``rng`` is not used)."""
         self.env = env
-        self.nav = NavGrid(env.grid)
+        self.nav = make_nav(env.grid, env.n_worlds)
         W, R, N = env.n_worlds, env.n_robots, self.nav.n
         self.target = np.full((W, R), -1, dtype=np.int64)
         self.age = np.zeros((W, R))
@@ -71,10 +71,12 @@ class FrontierStrategy(SearchStrategy):
         self.climber = Climber(env) if self.homing else None
 
     def _choose(self, w: int, r: int, cell: int, frontier: np.ndarray) -> None:
-        """New target for robot (w, r) at flat ``cell``: the cheapest frontier cell."""
-        nav = self.nav
+        """New target for robot (w, r) at flat ``cell`` (of world ``w``'s map): the
+        cheapest cell of ``frontier`` (rows, cols) bool."""
+        nav = self.nav.for_world(w)
         ban = self.banned[w, r][self.ban_until[w, r] > self.t]
-        f = np.setdiff1d(np.flatnonzero(frontier), ban, assume_unique=True)
+        f = np.setdiff1d(np.flatnonzero(self.nav.local_mask(frontier, w)), ban,
+                         assume_unique=True)
         self.age[w, r] = 0.0
         self.best[w, r], self.stall[w, r] = np.inf, 0.0
         if cell < 0 or f.size == 0:
@@ -96,7 +98,12 @@ class FrontierStrategy(SearchStrategy):
         cost = d[reach] * (1.0 + self.dispersion * 0.5 * (1.0 - np.cos(turn)))
         goal = int(reach[np.argmin(cost)])
         self.target[w, r] = goal
-        self.field[w, r] = nav.fields(np.array([goal]), limit=float(d[goal]) + 3.0)[0]
+        row = nav.fields(np.array([goal]), limit=float(d[goal]) + 3.0)[0]
+        if row.size == self.field.shape[2]:
+            self.field[w, r] = row
+        else:  # a smaller map of a multi-map batch: the columns past its cells stay inf
+            self.field[w, r, : row.size] = row
+            self.field[w, r, row.size:] = np.inf
 
     def act(self, obs: SearchObs) -> np.ndarray:
         """(W, R, 2) commands: climb a usable gradient, else drive to the chosen frontier."""
@@ -104,7 +111,7 @@ class FrontierStrategy(SearchStrategy):
         xy = obs.pose[..., :2]
         cell = nav.cell_index(xy)
         tgt = self.target
-        tgt_xy = nav.centres[np.where(tgt >= 0, tgt, 0)]
+        tgt_xy = nav.centre(np.where(tgt >= 0, tgt, 0))
         still = tgt >= 0
         dist = np.hypot(*(tgt_xy - xy).transpose(2, 0, 1))
         near = dist < self.reach
@@ -122,15 +129,15 @@ class FrontierStrategy(SearchStrategy):
             self._ban_slot[w, r] += 1
         need = obs.active & (~still | near | stalled | (self.age > self.replan_s))
         if np.count_nonzero(need):  # the frontier only matters to robots choosing a target
-            frontier = frontier_mask(obs.coverage).reshape(W, R, -1)
+            frontier = frontier_mask(obs.coverage)
             for w, r in zip(*np.nonzero(need), strict=True):
                 self._choose(int(w), int(r), int(cell[w, r]), frontier[w, r])
         tgt = self.target
         safe_t, safe_c = np.where(tgt >= 0, tgt, 0), np.where(cell >= 0, cell, 0)
         wi, ri = np.arange(W)[:, None, None], np.arange(R)[None, :, None]
-        nd = self.field[wi, ri, nav.nbr_pad[safe_c]]
+        nd = self.field[wi, ri, nav.neighbours(safe_c)]
         nc = nav.next_cell(safe_c, nd, self.field[wi[..., 0], ri[..., 0], safe_c])
-        goal = np.where((tgt >= 0)[..., None], nav.centres[safe_t], xy)
+        goal = np.where((tgt >= 0)[..., None], nav.centre(safe_t), xy)
         cmd = goto_command(obs.pose, nav.steer_target(cell, nc, goal), self.env.limits.thrust2,
                            self.env.limits)
         if self.climber is not None:

@@ -52,7 +52,7 @@ class Climber:
         self.best = np.full((W, R), -np.inf)
         self.since = np.zeros((W, R))
         self.idle = np.zeros((W, R))
-        self.avoid = MapAvoider(env.grid)
+        self.avoid = MapAvoider.from_env(env)
 
     def heading(self, obs: SearchObs) -> tuple[np.ndarray, np.ndarray]:
         """(climb (W, R) bool, heading (W, R) rad): who climbs this tick, and where to.

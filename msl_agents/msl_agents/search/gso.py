@@ -63,7 +63,7 @@ class GsoStrategy(SearchStrategy):
         self.heading: np.ndarray | None = None
         self.run_left = np.zeros((W, R))
         self.climber = Climber(env)
-        self.avoid = MapAvoider(env.grid)
+        self.avoid = MapAvoider.from_env(env)
 
     def _update(self, obs: SearchObs) -> None:
         """Luciferin, neighbourhoods, leader choice and decision radius (one GSO step)."""

@@ -17,26 +17,31 @@ strategy is normalised by.
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
+from msl_agents.search.maps import MapStack
 from msl_agents.search.motion import goto_command
-from msl_agents.search.nav import NavGrid
+from msl_agents.search.nav import NavGrid, make_nav
+from msl_runtime.grid import GridMap
 from msl_runtime.waypoints import lawnmower_waypoints
 
 
 class SweepPlan:
-    """Per-robot waypoint lists with their distance fields (shared by every world).
+    """Per-robot waypoint lists with their distance fields on one map.
 
     Padded to the longest list K: ``xy`` (R, K, 2) waypoints in m, ``count`` (R,)
     real waypoints per robot, ``dist`` (R, K, N + 1) path lengths in m to each
-    waypoint (float32, :meth:`NavGrid.fields`).
+    waypoint (float32, :meth:`NavGrid.fields`). ``grid`` is the map (default
+    ``env.grid``), ``nav`` its navigation grid, ``start`` (R, 2) m the robots'
+    first pose estimates that order each list.
     """
 
-    def __init__(self, nav: NavGrid, env: SearchEnv, spacing: float, start: np.ndarray) -> None:
-        g = env.grid
+    def __init__(self, nav: NavGrid, env: SearchEnv, spacing: float, start: np.ndarray,
+                 grid: GridMap | None = None) -> None:
+        g = env.grid if grid is None else grid
         lists = []
         for r in range(env.n_robots):
             size = max(env.team_size, 1)
@@ -62,6 +67,20 @@ class SweepPlan:
             self.xy[r, k:] = start[r]
 
 
+class _SweepTables(NamedTuple):
+    """The sweep plans of every map, flat over (map, robot) rows.
+
+    ``row`` (W, R) (or (1, R) with one map) the row of each world's robot in
+    ``xy`` (M·R, K, 2), ``count`` (M·R,) and ``dist`` (M·R, K, N + 1) (N: the
+    largest map's cell count; inf past a smaller map's cells).
+    """
+
+    row: np.ndarray
+    xy: np.ndarray
+    count: np.ndarray
+    dist: np.ndarray
+
+
 class LawnmowerStrategy(SearchStrategy):
     """Boustrophedon sweep with lanes split among the team (see the module docstring)."""
 
@@ -79,13 +98,18 @@ class LawnmowerStrategy(SearchStrategy):
         self.speed = speed
 
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
-        """Remember the map; the sweep plans are built on the first observation (the
-        lanes are ordered from each robot's first pose estimate, world 0's)."""
+        """Remember the map(s); the sweep plans are built on the first observation, one
+        per distinct map (the lanes are ordered from each robot's first pose estimate in
+        the first world using that map)."""
         self.env = env
-        self.nav = NavGrid(env.grid)
+        self.maps = MapStack.from_env(env)
+        self.nav = make_nav(self.maps)
         self._spacing = self.spacing or 2.0 * env.rays.length
         self._speed = self.speed or env.limits.thrust2
+        #: world 0's map's plan (the one plan of a single-map batch); every map's: plans
         self.plan: SweepPlan | None = None
+        self.plans: list[SweepPlan] = []
+        self._tab: _SweepTables | None = None
         W, R = env.n_worlds, env.n_robots
         self.index = np.zeros((W, R), dtype=np.int64)
         self.best = np.full((W, R), np.inf)
@@ -99,13 +123,15 @@ class LawnmowerStrategy(SearchStrategy):
         Robots in ``hold`` (W, R) bool (busy elsewhere, e.g. climbing a gradient)
         keep their waypoint and restart its progress watch when they come back.
         """
-        if self.plan is None:
-            self.plan = SweepPlan(self.nav, self.env, self._spacing, obs.pose[0, :, :2])
-        plan, r = self.plan, self._r
+        if self._tab is None:
+            self._plan(obs)
+        plan = self._tab
+        r = plan.row
         xy = obs.pose[..., :2]
         cell = self.nav.cell_index(xy)
         safe = np.where(cell >= 0, cell, 0)
-        k = np.maximum(plan.count[None, :], 1)
+        count = plan.count[r]  # (1 or W, R)
+        k = np.maximum(count, 1)
         idx = np.where(self.forward, self.index, k - 1 - self.index)
         goal = plan.xy[r, idx]
         dist_goal = np.hypot(goal[..., 0] - xy[..., 0], goal[..., 1] - xy[..., 1])
@@ -117,7 +143,7 @@ class LawnmowerStrategy(SearchStrategy):
             self.best = np.where(hold, np.inf, self.best)
             self.since = np.where(hold, 0.0, self.since)
         done = (dist_goal < self.tolerance) | ~np.isfinite(path) | (self.since > self.stuck_s)
-        done &= obs.active & (plan.count[None, :] > 0)
+        done &= obs.active & (count > 0)
         if hold is not None:
             done &= ~hold
         if np.count_nonzero(done):
@@ -130,9 +156,35 @@ class LawnmowerStrategy(SearchStrategy):
             idx = np.where(self.forward, self.index, k - 1 - self.index)
             goal = plan.xy[r, idx]
         nav = self.nav
-        field = plan.dist[r[..., None], idx[..., None], nav.nbr_pad[safe]]  # (W, R, 8)
+        field = plan.dist[r[..., None], idx[..., None], nav.neighbours(safe)]  # (W, R, 8)
         nc = nav.next_cell(safe, field, plan.dist[r, idx, safe])
         return nav.steer_target(cell, nc, goal)
+
+    def _plan(self, obs: SearchObs) -> None:
+        """Plan every distinct map's sweep from the first observation."""
+        st, R = self.maps, self.env.n_robots
+        for m in range(st.n_maps):
+            w = st.first_world(m)
+            nav = self.nav.for_world(w)
+            self.plans.append(SweepPlan(nav, self.env, self._spacing, obs.pose[w, :, :2],
+                                        st.maps[m]))
+        self.plan = self.plans[int(st.world_map[0])]
+        if st.single:
+            p = self.plan
+            self._tab = _SweepTables(self._r, p.xy, p.count, p.dist)
+            return
+        M, K = st.n_maps, max(p.xy.shape[1] for p in self.plans)
+        xy = np.zeros((M, R, K, 2))
+        dist = np.full((M, R, K, self.nav.n + 1), np.inf, dtype=np.float32)
+        for m, p in enumerate(self.plans):
+            k = p.xy.shape[1]
+            xy[m, :, :k] = p.xy
+            xy[m, :, k:] = p.xy[:, -1:]  # never read (index < count), kept finite
+            dist[m, :, :k, : p.dist.shape[2]] = p.dist
+        row = st.world_map[:, None] * R + self._r  # (W, R)
+        self._tab = _SweepTables(row, xy.reshape(M * R, K, 2),
+                                 np.concatenate([p.count for p in self.plans]),
+                                 dist.reshape(M * R, K, -1))
 
     def act(self, obs: SearchObs) -> np.ndarray:
         """(W, R, 2) commands: drive towards the next routed point of the sweep."""

@@ -7,10 +7,12 @@ rad, lengths in m, speeds in m/s. Nothing draws random numbers.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-from msl_agents.search.base import RaySpec, RobotLimits
+from msl_agents.search.base import RaySpec, RobotLimits, SearchEnv
+from msl_agents.search.maps import MapStack
 from msl_runtime.geometry import wrap_angle
 from msl_runtime.grid import GridMap
 
@@ -59,38 +61,64 @@ class MapAvoider:
     it is clear, else takes the clear candidate (offsets of 30° steps) closest
     to it, else turns around. The ray fan only samples its end points (a ray
     can end beyond a thin wall), so the map is the reliable check.
+
+    ``grid`` is one map shared by every world, or per-world maps
+    (``SearchEnv.grid`` as a tuple, or a :class:`~msl_agents.search.maps.MapStack`):
+    then the leading axis of the arrays passed to :meth:`clear` / :meth:`steer` is
+    the world (W), or ``worlds`` gives the world of each leading entry.
     """
 
     OFFSETS = np.radians([0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180])
 
-    def __init__(self, grid: GridMap, probe: tuple[float, ...] = (0.3, 0.6, 0.9)) -> None:
+    def __init__(self, grid: GridMap | Sequence[GridMap] | MapStack,
+                 probe: tuple[float, ...] = (0.3, 0.6, 0.9)) -> None:
         from scipy.ndimage import distance_transform_edt
 
-        g = np.asarray(grid.grid, dtype=bool)
-        self.free = np.pad(~g, 1, constant_values=False)
-        self.ox, self.oy, self.res = grid.origin_x, grid.origin_y, grid.resolution
+        stack = grid if isinstance(grid, MapStack) else (
+            None if isinstance(grid, GridMap) else MapStack(grid))
+        if stack is not None and stack.single:
+            grid, stack = stack.maps[0], None
+        # (M, rows, cols) obstacles: the one map, or the padded maps of the stack
+        if stack is None:
+            g = np.asarray(grid.grid, dtype=bool)[None]
+            self.ox, self.oy = grid.origin_x, grid.origin_y
+            self.res = grid.resolution
+        else:
+            g = ~stack.free
+            self.ox, self.oy = stack.origin
+            self.res = stack.resolution
+        free = np.pad(~g, ((0, 0), (1, 1), (1, 1)), constant_values=False)
+        self.free = free[0] if stack is None else free  # (rows + 2, cols + 2) or (M, ...)
         self.probe = np.asarray(probe, dtype=float)
         # cells from which no probe can reach an obstacle (or the map edge): the distance
         # from the cell centre to the nearest obstacle cell centre exceeds half a cell
         # diagonal (robot anywhere in its cell) + the longest probe + half a cell diagonal
-        reach = (math.sqrt(2.0) * grid.resolution + self.probe.max()) / grid.resolution
-        edt = distance_transform_edt(self.free)[1:-1, 1:-1]
-        self.open = np.pad(edt > reach, 1, constant_values=False).ravel()
-        self.cols_p = g.shape[1] + 2
+        reach = (math.sqrt(2.0) * self.res + self.probe.max()) / self.res
+        edt = np.stack([distance_transform_edt(f)[1:-1, 1:-1] for f in free])
+        self.open = np.pad(edt > reach, ((0, 0), (1, 1), (1, 1)), constant_values=False).ravel()
+        self.cols_p = g.shape[2] + 2
         self._o2 = np.array([self.ox, self.oy])
-        self._hi2 = np.array([self.free.shape[1] - 1, self.free.shape[0] - 1])  # (col, row)
-        self._free_flat = self.free.ravel()
+        self._hi2 = np.array([free.shape[2] - 1, free.shape[1] - 1])  # (col, row)
+        self._free_flat = free.ravel()
         self._probe_col = self.probe[:, None]  # (P, 1)
         self._flat_w = np.array([1, self.cols_p], dtype=np.int64)  # (col, row) -> flat index
         # x - 0 and x / 1 are exact: skip them on maps at the origin with 1 m cells
         self._shift = bool(self.ox != 0.0 or self.oy != 0.0)
         self._scale = bool(self.res != 1.0)
+        #: (W,) offset of each world's map in the flat masks; None for one shared map
+        self._woff = None if stack is None else stack.world_map * (free.shape[1] * free.shape[2])
 
-    def _padded_flat(self, xy: np.ndarray) -> np.ndarray:
+    @classmethod
+    def from_env(cls, env: SearchEnv, probe: tuple[float, ...] = (0.3, 0.6, 0.9)) -> MapAvoider:
+        """The avoider of ``env.grid`` (one map, or one per world of ``env.n_worlds``)."""
+        return cls(env.grid if isinstance(env.grid, GridMap) else MapStack.from_env(env), probe)
+
+    def _padded_flat(self, xy: np.ndarray, worlds: np.ndarray | None = None) -> np.ndarray:
         """(...) flat index into the padded masks of the cells of points ``xy`` (..., 2).
         The padded masks' border is blocked, so clamping an index into the padded map
         gives the same answer as "off the map" (also for NaN positions, whose cast
-        index clamps onto the border)."""
+        index clamps onto the border). With per-world maps the leading axis of ``xy``
+        is the world, or ``worlds`` (xy.shape[0],) names each entry's world."""
         if self._shift:
             xy = xy - self._o2
         if self._scale:
@@ -100,11 +128,17 @@ class MapAvoider:
         cr += 1
         np.maximum(cr, 0, out=cr)  # np.clip costs ~10x more on these small arrays
         np.minimum(cr, self._hi2, out=cr)
-        return cr @ self._flat_w
+        flat = cr @ self._flat_w
+        if self._woff is not None:
+            off = self._woff if worlds is None else self._woff[np.asarray(worlds)]
+            flat += off.reshape(off.shape + (1,) * (flat.ndim - 1))
+        return flat
 
-    def clear(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
-        """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free."""
-        far = self.open[self._padded_flat(xy)]
+    def clear(self, xy: np.ndarray, heading: np.ndarray,
+              worlds: np.ndarray | None = None) -> np.ndarray:
+        """(...) bool: every probe point along ``heading`` (...) from ``xy`` (..., 2) is free
+        (``worlds``: see :meth:`_padded_flat`)."""
+        far = self.open[self._padded_flat(xy, worlds)]
         heading = np.asarray(heading)
         if np.count_nonzero(far) == far.size:  # far.all(), cheaper on small arrays
             return np.ones(np.broadcast_shapes(far.shape, heading.shape), dtype=bool)
@@ -112,15 +146,17 @@ class MapAvoider:
         cs = np.empty((*h.shape, 2))  # (..., 1, 2) (cos, sin)
         cs[..., 0], cs[..., 1] = np.cos(h), np.sin(h)
         pts = xy[..., None, :] + self._probe_col * cs  # (..., P, 2)
-        return self._free_flat[self._padded_flat(pts)].all(axis=-1)
+        return self._free_flat[self._padded_flat(pts, worlds)].all(axis=-1)
 
-    def steer(self, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
-        """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad."""
-        ok0 = self.clear(xy, heading)
+    def steer(self, xy: np.ndarray, heading: np.ndarray,
+              worlds: np.ndarray | None = None) -> np.ndarray:
+        """(W, R) the clear heading closest to the desired ``heading`` (W, R) rad (any
+        leading shape; ``worlds``: see :meth:`_padded_flat`)."""
+        ok0 = self.clear(xy, heading, worlds)
         if np.count_nonzero(ok0) == ok0.size:  # all clear: the same result as below
             return wrap_angle(heading)
         cand = heading[..., None] + self.OFFSETS  # (W, R, C)
-        ok = self.clear(xy[..., None, :], cand)
+        ok = self.clear(xy[..., None, :], cand, worlds)
         first = np.argmax(ok, axis=-1)
         out = cand.reshape(-1, cand.shape[-1])[np.arange(first.size), first.ravel()].reshape(
             first.shape)

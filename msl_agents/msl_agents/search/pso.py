@@ -83,7 +83,7 @@ class PsoStrategy(SearchStrategy):
         self.started = False
         self.explore_heading: np.ndarray | None = None
         self.run_left = np.zeros((W, R))
-        self.avoid = MapAvoider(env.grid)
+        self.avoid = MapAvoider.from_env(env)
         self.climber = Climber(env)
         self.floor = self.floor_sigma * max(env.rays.noise_std, 1e-3)
         self.taboo = np.full((W, 0, 2), np.nan)  # converged best positions, per world

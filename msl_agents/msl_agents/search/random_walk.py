@@ -36,7 +36,7 @@ class RandomWalkStrategy(SearchStrategy):
         self.env = env
         self.streams = robot_streams(rng, env)
         self._speed = self.speed or env.limits.thrust2
-        self.avoid = MapAvoider(env.grid)
+        self.avoid = MapAvoider.from_env(env)
         self.heading: np.ndarray | None = None
         self.left = np.zeros((env.n_worlds, env.n_robots))
 
