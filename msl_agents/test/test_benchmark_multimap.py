@@ -4,12 +4,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
 import pytest
 
 from msl_agents.benchmark.cli import BenchConfig, jobs, team_groups
 from msl_agents.benchmark.jobs import Job, run_job
-from msl_agents.benchmark.runner import MissionBatch, padded_obstacles, with_team
+from msl_agents.benchmark.runner import MissionBatch, with_team
 from msl_sim.scenario.generate import generate_scenario
 from msl_sim.world import World
 
@@ -58,16 +57,6 @@ def test_multi_map_reports_carry_each_worlds_scenario_seed_and_mission_length():
     assert [r["mission_seed"] for r in reps] == [0, 2]
     assert [r["max_time_s"] for r in reps] == [s.mission.max_time for s in scns]
     assert all(r["batch_seeds"] == [0, 2] and r["batch_ticks"] == 20 for r in reps)
-
-
-def test_padded_obstacles_keep_each_map_at_the_origin_and_block_the_rest():
-    a, b = World(generate_scenario("open", 0)), World(generate_scenario("open", 1))
-    pad = padded_obstacles([a, b, a])
-    rows, cols = max(a.rows, b.rows), max(a.cols, b.cols)
-    assert pad.shape == (3, rows, cols)
-    assert np.array_equal(pad[1, : b.rows, : b.cols], b.grid)
-    assert pad[1, b.rows:].all() and pad[1, :, b.cols:].all()
-    assert np.array_equal(pad[0], pad[2])
 
 
 def test_multi_map_batch_rejects_different_teams_and_pf_naming_the_problem():

@@ -168,8 +168,8 @@ class MissionBatch:
         self.referees = [Referee(wd, list(self.names), s.mission.confirm_radius,
                                  s.mission.coverage_goal, s.mission.max_time)
                          for s, wd in zip(self.scns, self.worlds, strict=True)]
-        #: (W or 1, rows_p, cols_p) obstacle grids, padded to the largest map (multi-map)
-        self._obstacles = padded_obstacles(self.worlds) if multi else self.world.grid[None]
+        #: (W, rows_p, cols_p) obstacle grids padded to the largest map (multi-map only)
+        self._obstacles = self.sim.stack.grids[self.sim.stack.map_index] if multi else None
         self.env = self._env()
         self.groups = self._groups(groups, detector)
         self.cov = TeamCoverage(self._obstacles if multi else self.world.grid, self.W,
@@ -189,7 +189,7 @@ class MissionBatch:
         self._new_reports: list[tuple[float, tuple[int, Detection]]] = []
         self._ray_angles32 = np.asarray(self.world.ray_angles, np.float32).astype(np.float64)
         self._ray_length32 = float(np.float32(self.world.ray_length))
-        self._noise32 = float(np.float32(scenario.sensors.noise_std))
+        self._noise32 = float(np.float32(self.scn.sensors.noise_std))
         self.done = np.zeros(self.W, dtype=bool)
         self.path_len = np.zeros(self.W)
         self.loc = self._localization()
@@ -320,7 +320,7 @@ class MissionBatch:
         pts[..., 0, :] = p[..., :2]
         pts[..., 1:, :] = p[..., None, :2] + rays.length * cs  # the rays' end points
         if self.multimap:  # the padded per-world maps (points off every map: -1)
-            cr = _padded_cells(pts, w.resolution, self._obstacles.shape[1:])
+            cr = self.sim.cell_of(pts)
             wi = np.arange(pts.shape[0])[:, None, None]
             on = (cr[..., 0] >= 0) & ~self._obstacles[wi, np.maximum(cr[..., 1], 0),
                                                       np.maximum(cr[..., 0], 0)]
@@ -426,7 +426,7 @@ class MissionBatch:
         """(W, R, 2) (col, row) of points (W, R, 2) m in each world's own map (-1 off it)."""
         if not self.multimap:
             return self.world.cell_of(xy)
-        cr = _padded_cells(xy, self.world.resolution, self._obstacles.shape[1:])
+        cr = self.sim.cell_of(xy)
         if not hasattr(self, "_shape_w"):
             self._shape_w = np.array([[wd.cols, wd.rows] for wd in self.worlds])[:, None, :]
         off = np.any(cr >= self._shape_w, axis=-1)  # in another map's padding
@@ -482,31 +482,6 @@ def _check_compatible(scns: list[Any]) -> None:
             if get(s) != get(first):
                 raise ValueError(f"multi-map batch: {name} differs between {first.name!r} "
                                  f"and {s.name!r}")
-
-
-def padded_obstacles(worlds: list[Any]) -> np.ndarray:
-    """(W, rows_p, cols_p) bool obstacle grids of ``worlds``, each padded to the largest
-    rows and cols with obstacle cells at the top (north) and right (east)."""
-    rows = max(wd.rows for wd in worlds)
-    cols = max(wd.cols for wd in worlds)
-    out = np.ones((len(worlds), rows, cols), dtype=bool)
-    for i, wd in enumerate(worlds):
-        out[i, : wd.rows, : wd.cols] = wd.grid
-    return out
-
-
-def _padded_cells(xy: np.ndarray, res: float, shape: tuple[int, ...]) -> np.ndarray:
-    """(..., 2) int64 (col, row) of points (..., 2) m on a padded map of ``shape`` (rows,
-    cols) with origin (0, 0); both -1 off it or NaN (like ``World.cell_of``)."""
-    rows, cols = shape
-    with np.errstate(invalid="ignore"):
-        cr = np.floor(xy / res)
-    inside = ((xy[..., 0] >= 0.0) & (xy[..., 0] < cols * res)
-              & (xy[..., 1] >= 0.0) & (xy[..., 1] < rows * res))
-    out = np.where(inside[..., None], cr, -1.0).astype(np.int64)
-    np.minimum(out[..., 0], cols - 1, out=out[..., 0])
-    np.minimum(out[..., 1], rows - 1, out=out[..., 1])
-    return out
 
 
 def run_mission(scenario: Any, seed: int, strategy: str, localization: str = "perfect",
