@@ -18,6 +18,7 @@ from typing import ClassVar
 import numpy as np
 
 from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
+from msl_agents.search.maps import MapStack
 from msl_runtime.waypoints import FollowerConfig, GridRouter, WaypointFollower, lawnmower_waypoints
 
 __all__ = ["LawnmowerStrategy"]
@@ -35,11 +36,14 @@ class LawnmowerStrategy(SearchStrategy):
         self.followers: list[list[WaypointFollower]] = []
 
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
-        """Plan every robot's lanes on the known map."""
-        g = env.grid
-        router = GridRouter(g.grid, g.resolution)
+        """Plan every robot's lanes on the known map (world ``w``'s map when
+        ``env.grid`` is a tuple of per-world maps)."""
+        maps = MapStack.from_env(env)
+        routers = [GridRouter(g.grid, g.resolution) for g in maps.maps]
         self.followers = []
-        for _w in range(env.n_worlds):
+        for w in range(env.n_worlds):
+            m = int(maps.world_map[w])
+            g, router = maps.maps[m], routers[m]
             row = []
             for r in range(env.n_robots):
                 k = env.team_index[r] % env.team_size
