@@ -61,6 +61,69 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def euclidean_profile(prof: str, d2: np.ndarray, s: np.ndarray | float) -> np.ndarray:
+    """Unit-intensity value of a Euclidean ``prof`` (gaussian, inverse_square,
+    exponential) at squared distances ``d2`` m² with spread ``s`` m (broadcast)."""
+    if prof == "gaussian":
+        return np.exp(-d2 / (2.0 * s * s))
+    if prof == "inverse_square":
+        return 1.0 / (1.0 + d2 / (s * s))
+    if prof == "exponential":
+        return np.exp(-np.sqrt(d2) / s)
+    raise ValueError(f"unknown profile {prof!r}")  # unreachable after validation
+
+
+def candidate_cells(p: np.ndarray, q: np.ndarray, res: float, top: np.ndarray) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The cells segments p -> q (N, 2) m (N >= 1) may touch, for :func:`segments_touch_cells`.
+
+    ``top`` (2,) int the largest (col, row). Returns ``good`` (N,) bool (finite and of
+    nonzero length: a zero-length segment is just its excluded start point, never
+    blocked), ``pp``, ``qq`` (N, 2) the segments with bad ones at the origin, ``cc``
+    (N, Kc, 1) and ``rr`` (N, 1, Kr) int candidate columns and rows (clamped to
+    [0, top]) and ``inside`` (N, Kc, Kr) bool, the candidates of each segment's box.
+    A closed cell c touches [lo, hi] iff c·res <= hi and (c + 1)·res >= lo.
+    """
+    good = np.all(np.isfinite(p) & np.isfinite(q), axis=1) & np.any(p != q, axis=1)
+    pp = np.where(good[:, None], p, 0.0)
+    qq = np.where(good[:, None], q, 0.0)
+    lo = np.minimum(pp, qq)
+    hi = np.maximum(pp, qq)
+    c_lo = np.minimum(np.maximum(np.floor(lo / res).astype(np.int64) - 1, 0), top)
+    c_hi = np.minimum(np.maximum(np.floor(hi / res).astype(np.int64), 0), top)
+    span = np.max(c_hi - c_lo, axis=0) + 1  # (2,) cells in x and y to test
+    cc = c_lo[:, 0, None, None] + np.arange(span[0])[None, :, None]  # (N, Kc, 1)
+    rr = c_lo[:, 1, None, None] + np.arange(span[1])[None, None, :]  # (N, 1, Kr)
+    inside = (cc <= c_hi[:, 0, None, None]) & (rr <= c_hi[:, 1, None, None])
+    return good, pp, qq, cc, rr, inside
+
+
+def segments_touch_cells(pp: np.ndarray, qq: np.ndarray, cc: np.ndarray, rr: np.ndarray,
+                         occ: np.ndarray, res: float) -> np.ndarray:
+    """(N,) bool: segment n, ``pp[n]`` -> ``qq[n]`` (N, 2) m, touches one of its candidate
+    closed cells ``occ[n]`` (N, Kc, Kr) bool, the cells (``cc[n, kc, 0]``, ``rr[n, 0, kr]``)
+    of size ``res`` m (Liang-Barsky clipping of p + t (q − p), t in (0, 1])."""
+    seg, kc, kr = np.nonzero(occ)
+    out = np.zeros(pp.shape[0], dtype=bool)
+    if seg.size:
+        p0 = pp[seg]
+        dd = qq[seg] - p0
+        amin = np.stack([cc[seg, kc, 0], rr[seg, 0, kr]], axis=-1) * res
+        amax = amin + res
+        moving = dd != 0.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1 = (amin - p0) / dd
+            t2 = (amax - p0) / dd
+        in_slab = (p0 >= amin) & (p0 <= amax)
+        t_lo = np.where(moving, np.minimum(t1, t2), np.where(in_slab, -np.inf, np.inf))
+        t_hi = np.where(moving, np.maximum(t1, t2), np.where(in_slab, np.inf, -np.inf))
+        lo_t = np.maximum(np.max(t_lo, axis=1), 0.0)
+        hi_t = np.minimum(np.min(t_hi, axis=1), 1.0)
+        hit = (lo_t <= hi_t) & (hi_t > 0.0)
+        out[seg[hit]] = True
+    return out
+
+
 class World:
     """The immutable world of one scenario (all lengths in m, angles in rad).
 
@@ -205,41 +268,10 @@ class World:
         if p.shape[0] == 0:
             return np.zeros(shape, dtype=bool)
         res = self.resolution
-        # A zero-length segment is just its (excluded) start point: never blocked.
-        good = np.all(np.isfinite(p) & np.isfinite(q), axis=1) & np.any(p != q, axis=1)
-        pp = np.where(good[:, None], p, 0.0)
-        qq = np.where(good[:, None], q, 0.0)
-        lo = np.minimum(pp, qq)
-        hi = np.maximum(pp, qq)
-        # Closed cell c touches [lo, hi] iff c*res <= hi and (c+1)*res >= lo.
         top = self._cell_max
-        c_lo = np.minimum(np.maximum(np.floor(lo / res).astype(np.int64) - 1, 0), top)
-        c_hi = np.minimum(np.maximum(np.floor(hi / res).astype(np.int64), 0), top)
-        span = np.max(c_hi - c_lo, axis=0) + 1  # (2,) cells in x and y to test
-        cc = c_lo[:, 0, None, None] + np.arange(span[0])[None, :, None]  # (N, Kc, 1)
-        rr = c_lo[:, 1, None, None] + np.arange(span[1])[None, None, :]  # (N, 1, Kr)
-        inside = (cc <= c_hi[:, 0, None, None]) & (rr <= c_hi[:, 1, None, None])
+        good, pp, qq, cc, rr, inside = candidate_cells(p, q, res, top)
         occ = inside & self.grid[np.minimum(rr, top[1]), np.minimum(cc, top[0])]  # (N, Kc, Kr)
-        seg, kc, kr = np.nonzero(occ)
-        out = np.zeros(p.shape[0], dtype=bool)
-        if seg.size:
-            # Liang-Barsky clipping of p + t (q - p), t in [0, 1], against each closed cell.
-            p0 = pp[seg]
-            dd = qq[seg] - p0
-            amin = np.stack([cc[seg, kc, 0], rr[seg, 0, kr]], axis=-1) * res
-            amax = amin + res
-            moving = dd != 0.0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t1 = (amin - p0) / dd
-                t2 = (amax - p0) / dd
-            in_slab = (p0 >= amin) & (p0 <= amax)
-            t_lo = np.where(moving, np.minimum(t1, t2), np.where(in_slab, -np.inf, np.inf))
-            t_hi = np.where(moving, np.maximum(t1, t2), np.where(in_slab, np.inf, -np.inf))
-            lo_t = np.maximum(np.max(t_lo, axis=1), 0.0)
-            hi_t = np.minimum(np.min(t_hi, axis=1), 1.0)
-            hit = (lo_t <= hi_t) & (hi_t > 0.0)
-            out[seg[hit]] = True
-        return (out & good).reshape(shape)
+        return (segments_touch_cells(pp, qq, cc, rr, occ, res) & good).reshape(shape)
 
     def cell_center(self, col: np.ndarray, row: np.ndarray) -> np.ndarray:
         """Centres (..., 2) in m of cells given by int arrays ``col``, ``row``."""
@@ -294,14 +326,7 @@ class World:
             return np.exp(-self.geodesic_distance(i, xy) / s)
         dx = xy[..., 0] - self.source_xy[i, 0]
         dy = xy[..., 1] - self.source_xy[i, 1]
-        d2 = dx * dx + dy * dy
-        if prof == "gaussian":
-            return np.exp(-d2 / (2.0 * s * s))
-        if prof == "inverse_square":
-            return 1.0 / (1.0 + d2 / (s * s))
-        if prof == "exponential":
-            return np.exp(-np.sqrt(d2) / s)
-        raise ValueError(f"unknown profile {prof!r}")  # unreachable after validation
+        return euclidean_profile(prof, dx * dx + dy * dy, s)
 
     def geodesic_distance(self, i: int, xy: np.ndarray) -> np.ndarray:
         """Path length in m around obstacles from geodesic source ``i`` to points (..., 2).

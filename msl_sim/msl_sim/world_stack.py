@@ -30,7 +30,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from msl_sim.world import World
+from msl_sim.world import World, candidate_cells, euclidean_profile, segments_touch_cells
 
 _GEODESIC = "geodesic"
 
@@ -230,41 +230,15 @@ class WorldStack:
         offset = np.broadcast_to(_per_world(self._offset, len(shape)), shape).reshape(-1)
         p = np.broadcast_to(p, (*shape, 2)).reshape(-1, 2)
         q = np.broadcast_to(q, (*shape, 2)).reshape(-1, 2)
+        if p.shape[0] == 0:
+            return np.zeros(shape, dtype=bool)
         res = self.resolution
-        good = np.all(np.isfinite(p) & np.isfinite(q), axis=1) & np.any(p != q, axis=1)
-        pp = np.where(good[:, None], p, 0.0)
-        qq = np.where(good[:, None], q, 0.0)
-        lo = np.minimum(pp, qq)
-        hi = np.maximum(pp, qq)
         top = self._cell_top
-        c_lo = np.minimum(np.maximum(np.floor(lo / res).astype(np.int64) - 1, 0), top)
-        c_hi = np.minimum(np.maximum(np.floor(hi / res).astype(np.int64), 0), top)
-        span = np.max(c_hi - c_lo, axis=0) + 1
-        cc = c_lo[:, 0, None, None] + np.arange(span[0])[None, :, None]  # (N, Kc, 1)
-        rr = c_lo[:, 1, None, None] + np.arange(span[1])[None, None, :]  # (N, 1, Kr)
-        inside = (cc <= c_hi[:, 0, None, None]) & (rr <= c_hi[:, 1, None, None])
+        good, pp, qq, cc, rr, inside = candidate_cells(p, q, res, top)
         flat = (offset[:, None, None] + np.minimum(rr, top[1]) * self.cols_p
                 + np.minimum(cc, top[0]))
         occ = inside & self._grid_flat[flat]  # (N, Kc, Kr)
-        seg, kc, kr = np.nonzero(occ)
-        out = np.zeros(p.shape[0], dtype=bool)
-        if seg.size:
-            p0 = pp[seg]
-            dd = qq[seg] - p0
-            amin = np.stack([cc[seg, kc, 0], rr[seg, 0, kr]], axis=-1) * res
-            amax = amin + res
-            moving = dd != 0.0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t1 = (amin - p0) / dd
-                t2 = (amax - p0) / dd
-            in_slab = (p0 >= amin) & (p0 <= amax)
-            t_lo = np.where(moving, np.minimum(t1, t2), np.where(in_slab, -np.inf, np.inf))
-            t_hi = np.where(moving, np.maximum(t1, t2), np.where(in_slab, np.inf, -np.inf))
-            lo_t = np.maximum(np.max(t_lo, axis=1), 0.0)
-            hi_t = np.minimum(np.min(t_hi, axis=1), 1.0)
-            hit = (lo_t <= hi_t) & (hi_t > 0.0)
-            out[seg[hit]] = True
-        return (out & good).reshape(shape)
+        return (segments_touch_cells(pp, qq, cc, rr, occ, res) & good).reshape(shape)
 
     # ------------------------------------------------------------------ field
 
@@ -315,14 +289,7 @@ class WorldStack:
             return np.exp(-self._geodesic(wi, si, xy) / s)
         dx = xy[..., 0] - _per_world(self.source_xy[wi, si, 0], nd)
         dy = xy[..., 1] - _per_world(self.source_xy[wi, si, 1], nd)
-        d2 = dx * dx + dy * dy
-        if prof == "gaussian":
-            return np.exp(-d2 / (2.0 * s * s))
-        if prof == "inverse_square":
-            return 1.0 / (1.0 + d2 / (s * s))
-        if prof == "exponential":
-            return np.exp(-np.sqrt(d2) / s)
-        raise ValueError(f"unknown profile {prof!r}")  # unreachable after validation
+        return euclidean_profile(prof, dx * dx + dy * dy, s)
 
     def _geo_tables(self) -> tuple[np.ndarray, np.ndarray]:
         """(G, rows_p*cols_p, 4) padded detour tables of every geodesic source of every
