@@ -5,6 +5,7 @@
 # strategy: enn | lawnmower | random_walk | brw | gradient | pso | gso | frontier
 # (pso and gso are team-coupled: one process, robots:=[agent_0, ...]).
 # escape: enn's stall reflex (msl_agents.search.escape); false = the bare networks.
+# homing: enn's climbing reflex (msl_agents.search.gradient.Climber); false = the bare networks.
 # detector: peakfit (detector_* thresholds = msl_agents.search.detector.DetectorConfig)
 #   | peak (peak_* thresholds).
 /**:
@@ -14,6 +15,7 @@
     strategy: enn
     policy: ''
     escape: true
+    homing: true
     team_size: 0
     team_index: -1
     thrust1: 0.5

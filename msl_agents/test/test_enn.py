@@ -225,7 +225,7 @@ def _env(w: int, r: int) -> SearchEnv:
 def test_strategy_runs_one_policy_per_block_of_worlds_and_idles_inactive_robots() -> None:
     pose, rays, obst, centre, cov, known = _obs_arrays(w=4, r=2)
     pols = np.stack([_policy(seed=s).weights for s in range(2)])
-    strat = EnnStrategy(_policy(), weights=pols)
+    strat = EnnStrategy(_policy(), weights=pols, homing=False)  # the networks alone
     strat.reset(_env(4, 2), np.random.default_rng(0))
     active = np.ones((4, 2), dtype=bool)
     active[3, 1] = False
@@ -235,7 +235,7 @@ def test_strategy_runs_one_policy_per_block_of_worlds_and_idles_inactive_robots(
     assert np.all(np.isin(cmd[active][:, 0], [0.5, 1.5]))
     assert np.all(np.abs(cmd[..., 1]) <= 1.0)
     # worlds 0-1 use policy 0, worlds 2-3 policy 1: world 2 run alone with policy 1 agrees
-    one = EnnStrategy(_policy(seed=1))
+    one = EnnStrategy(_policy(seed=1), homing=False)
     one.reset(_env(1, 2), np.random.default_rng(0))
     sl = slice(2, 3)
     c1 = one.act(SearchObs(0.0, pose[sl], rays[sl], obst[sl], centre[sl], cov[sl], known[sl],

@@ -112,7 +112,8 @@ def test_the_evolved_team_no_longer_stands_still_in_a_generated_maze() -> None:
     from msl_sim.scenario.generate import generate_scenario
 
     scn = generate_scenario("maze", 9101)
-    batch = MissionBatch(scn, [("enn", 1, {}), ("enn", 1, {"escape": None})], 9101,
+    batch = MissionBatch(scn, [("enn", 1, {"homing": False}),
+                               ("enn", 1, {"escape": None, "homing": False})], 9101,
                          max_ticks=300)
     with_reflex, bare = batch.run()
     assert bare["path_length_m"] < 10.0  # 2 robots, 60 s: stuck

@@ -15,6 +15,13 @@ is impossible (pressed against a wall, a parked robot in the way) would ask
 for it forever; :class:`msl_agents.search.escape.StallEscape` (on by default,
 ``escape=None`` turns it off, as training does) takes over for a short random
 run when a robot's own estimate stops following its commands.
+
+Where a robot's own ray fan sees a significant gradient that does not point
+at a known source, a climbing reflex (:class:`msl_agents.search.gradient.Climber`,
+on by default, ``homing=False`` turns it off, as training does) climbs it at
+thrust 1 instead of the network: on generated worlds the evolved robots
+covered more of the map than frontier explorers but passed sources by (see
+docs/agents.md "The homing reflex").
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from msl_agents.enn.net import Arch, forward, outputs_to_command
 from msl_agents.enn.policy import Policy, load_policy
 from msl_agents.search.base import SearchEnv, SearchObs, SearchStrategy
 from msl_agents.search.escape import EscapeConfig, StallEscape
+from msl_agents.search.gradient import Climber
 from msl_agents.search.maps import MapStack
 
 __all__ = ["EnnStrategy"]
@@ -46,6 +54,11 @@ class EnnStrategy(SearchStrategy):
         frontier_period: ticks between frontier-field updates (see inputs).
         escape: the stall reflex's settings (default on), or None for the bare
             networks (training, and the thesis's agents).
+        homing: the climbing reflex (default on; False for the bare networks, as
+            training does): where the robot's own ray fan sees a significant
+            gradient that does not point at a known source, the robot climbs it at
+            thrust 1 (:class:`msl_agents.search.gradient.Climber`, the frontier
+            strategy's homing) instead of following the network's command.
     """
 
     name: ClassVar[str] = "enn"
@@ -57,6 +70,7 @@ class EnnStrategy(SearchStrategy):
         weights: np.ndarray | None = None,
         frontier_period: int = 10,
         escape: EscapeConfig | None = DEFAULT_ESCAPE,
+        homing: bool = True,
     ) -> None:
         self.policy = policy if policy is not None else load_policy()
         self.arch: Arch = self.policy.arch
@@ -70,6 +84,10 @@ class EnnStrategy(SearchStrategy):
         self.env: SearchEnv | None = None
         self.features: FeatureExtractor | None = None
         self.escape = StallEscape(escape) if escape is not None else None
+        self.homing = bool(homing)
+        #: the climbing reflex uses the ray-fan gradient (``SearchObs.gradient``)
+        self.uses_gradient = self.homing
+        self.climber: Climber | None = None
 
     def reset(self, env: SearchEnv, rng: np.random.Generator) -> None:
         """Start a mission (the policy is deterministic; ``rng`` seeds the stall
@@ -96,6 +114,7 @@ class EnnStrategy(SearchStrategy):
         )
         if self.escape is not None:
             self.escape.reset(env, rng)
+        self.climber = Climber(env) if self.homing else None
 
     def inputs(self, obs: SearchObs) -> np.ndarray:
         """The network inputs ``(W, R, F)`` of this tick."""
@@ -113,6 +132,10 @@ class EnnStrategy(SearchStrategy):
         lim = self.env.limits
         cmd = outputs_to_command(out, lim.thrust1, lim.thrust2, lim.max_omega,
                                  self.policy.output_mapping)
+        if self.climber is not None:
+            climb, heading = self.climber.heading(obs)
+            if np.count_nonzero(climb):
+                cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
         if self.escape is not None:
             cmd = self.escape.filter(obs.pose, obs.active, cmd)
         return np.where(obs.active[..., None], cmd, 0.0)

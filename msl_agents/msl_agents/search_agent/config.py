@@ -73,6 +73,7 @@ class _AgentParams:
     strategy: str = C.DEFAULT_SEARCH  # any name of msl_runtime.contract.SEARCH_STRATEGIES
     policy: str = ""  # ENN policy file; "" = the shipped one (strategy enn only)
     escape: bool = True  # enn: the stall reflex (msl_agents.search.escape); false = bare nets
+    homing: bool = True  # enn: the climbing reflex (msl_agents.search.gradient.Climber)
     team_size: int = 0  # search agents in the mission; 0 = len(robots)
     team_index: int = -1  # team index of the first robot; -1 = from its name agent_<k>
     thrust1: float = 0.5  # m/s, forward speed of thrust 1 (thrust 2 = 3 × thrust 1)
@@ -109,6 +110,9 @@ class _AgentParams:
         if not self.escape and self.strategy != "enn":
             raise ParameterError("escape", f"only strategy enn has the stall reflex to turn "
                                  f"off, not {self.strategy!r}")
+        if not self.homing and self.strategy != "enn":
+            raise ParameterError("homing", f"only strategy enn has the climbing reflex to "
+                                 f"turn off, not {self.strategy!r}")
         if not self.robots:
             raise ParameterError("robots", "at least one robot")
         if len(set(self.robots)) != len(self.robots):
@@ -218,7 +222,7 @@ def make_strategy(cfg: SearchAgentConfig) -> SearchStrategy:
         from msl_agents.search.enn import DEFAULT_ESCAPE, EnnStrategy
 
         return EnnStrategy(load_policy(cfg.policy or None),
-                           escape=DEFAULT_ESCAPE if cfg.escape else None)
+                           escape=DEFAULT_ESCAPE if cfg.escape else None, homing=cfg.homing)
     try:
         return registry.make(cfg.strategy)
     except (KeyError, ImportError) as exc:

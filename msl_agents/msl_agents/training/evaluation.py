@@ -74,7 +74,8 @@ def evaluate_task(task: TaskSpec, weights: np.ndarray) -> dict[str, np.ndarray]:
     n_robots = task.n_robots or world.scenario.robots.search_agents
     episode = min(task.episode_s, world.scenario.mission.max_time)
     n_ticks = round(episode / world.dt)
-    res = run_teams(world, EnnStrategy(pol, weights=w, escape=None),  # the bare networks
+    bare = EnnStrategy(pol, weights=w, escape=None, homing=False)  # the networks alone
+    res = run_teams(world, bare,
                     PeakFitDetector(DetectorConfig()), w.shape[0], n_robots, n_ticks,
                     np.random.default_rng(task.rollout_seed),
                     stop_when_done=task.stop_when_done)
