@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from msl_localization.errors import MeasurementError
 from msl_localization.filters import ParticleFilter
 from msl_localization.models import BeaconReading, odom_increment
 from msl_localization.node_config import LocalizationConfig
@@ -82,10 +83,12 @@ class BatchLocalization:
         pf = self.filters[w][r]
         if self.odom_used[w][r] is None:
             self.odom_used[w][r] = odom
-        if not np.isfinite(vals).any():
-            return None  # reading_from_msg rejects it: nothing published
         reading = BeaconReading(self.model, self.beacon_xy, np.asarray(vals, dtype=float),
                                 self.std, self.reference, self.outlier, self.max_range)
+        try:  # what reading_from_msg rejects (every range missed; TDoA without a
+            reading.validate()  # difference or its reference) the node drops: nothing published
+        except MeasurementError:
+            return None
         tu = self.t_used[w][r]
         dt = 0.0 if tu is None else max(0.0, t - tu)
         pf.predict(odom_increment(self.odom_used[w][r], odom), dt)
