@@ -42,6 +42,9 @@ __all__ = ["EnnStrategy"]
 
 #: The stall reflex of the node and the benchmark.
 DEFAULT_ESCAPE = EscapeConfig()
+#: s after a robot's escape from a stall in which its homing reflex stays off (robots that
+#: climb one plume can jam a corridor, e.g. behind the parked MDP agent)
+HOMING_HOLD_S = 15.0
 
 
 class EnnStrategy(SearchStrategy):
@@ -115,6 +118,10 @@ class EnnStrategy(SearchStrategy):
         if self.escape is not None:
             self.escape.reset(env, rng)
         self.climber = Climber(env) if self.homing else None
+        #: ticks left in which a robot that just escaped a stall does not climb
+        self._no_climb = np.zeros((env.n_worlds, env.n_robots), dtype=np.int64)
+        self._escapes = np.zeros((env.n_worlds, env.n_robots), dtype=np.int64)
+        self._hold_ticks = max(1, round(HOMING_HOLD_S / env.limits.dt))
 
     def inputs(self, obs: SearchObs) -> np.ndarray:
         """The network inputs ``(W, R, F)`` of this tick."""
@@ -134,8 +141,15 @@ class EnnStrategy(SearchStrategy):
                                  self.policy.output_mapping)
         if self.climber is not None:
             climb, heading = self.climber.heading(obs)
+            if self.escape is not None:  # a climb that ended in a stall: the network drives
+                climb &= self._no_climb == 0
             if np.count_nonzero(climb):
                 cmd = np.where(climb[..., None], self.climber.command(obs, climb, heading), cmd)
         if self.escape is not None:
             cmd = self.escape.filter(obs.pose, obs.active, cmd)
+            if self.climber is not None:
+                new = self.escape.escapes > self._escapes
+                self._escapes = self.escape.escapes.copy()
+                self._no_climb = np.where(new, self._hold_ticks,
+                                          np.maximum(self._no_climb - obs.active, 0))
         return np.where(obs.active[..., None], cmd, 0.0)
